@@ -1,0 +1,100 @@
+"""Run metrics: the ``metrics.json`` object of DESIGN.md, computed from a :class:`Trace`.
+
+Per joint (arrays in ``joints`` order), with e = x - xd:
+
+* ``rms_error``, ``rms_error_second_half``: RMS of e over the run / its second half;
+* ``max_abs_error_last_period``: max |e| over the last reference period;
+* ``steady_state_error``: square-wave references only, the mean |e| over the last 10 % of
+  every half period (null otherwise);
+* ``khat_final``, ``kc_final``: last estimate and true level;
+* ``khat_settling_time_s``: first time after which |khat - kc| <= 5 % kc for good
+  (null = never);
+* ``effort_rms``: RMS of the command;
+* ``reversals_per_s``: velocity sign changes per second over the last 2 s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from adaptive_friction_ros.core.references import square_half_period
+from adaptive_friction_ros.core.trace import Trace
+
+__all__ = ['compute_metrics', 'settling_time', 'steady_state_error', 'rms']
+
+
+def _clean(value: float) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def rms(values: np.ndarray) -> float:
+    """Root mean square of ``values`` (nan for an empty array)."""
+    return float(np.sqrt(np.mean(np.square(values)))) if values.size else math.nan
+
+
+def settling_time(t: np.ndarray, khat: np.ndarray, kc: np.ndarray, *,
+                  tolerance: float = 0.05) -> float | None:
+    """First time after which |khat - kc| <= tolerance * |kc| holds to the end, else None."""
+    bad = np.abs(khat - kc) > tolerance * np.abs(kc)
+    if not bad.size or bad[-1]:
+        return None
+    idx = np.flatnonzero(bad)
+    return float(t[0]) if idx.size == 0 else float(t[idx[-1] + 1])
+
+
+def steady_state_error(t: np.ndarray, err: np.ndarray, half_period: float) -> float | None:
+    """Mean |e| over the last 10 % of every complete half period of a square wave."""
+    if half_period <= 0.0 or not t.size:
+        return None
+    phase = np.mod(t + 1e-12, half_period) / half_period
+    whole = t < (np.floor((t[-1] + 1e-12) / half_period) * half_period)
+    mask = (phase >= 0.9) & whole
+    if not mask.any():
+        mask = phase >= 0.9
+    return float(np.mean(np.abs(err[mask]))) if mask.any() else None
+
+
+def compute_metrics(trace: Trace, *, source: str, mode: str,
+                    timing: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Return the metrics.json object of a run (see the module docstring)."""
+    t = trace.t
+    err = trace.error
+    n = len(trace.joints)
+    duration = float(t[-1] - t[0] + trace.dt) if t.size else 0.0
+    ref = trace.meta.get('reference') or {}
+    half = square_half_period(ref)
+    period = max(ref.get('period', [0.0]) or [0.0]) if ref else 0.0
+    second_half = trace.window(t[0] + 0.5 * duration) if t.size else t.astype(bool)
+    last_period = trace.window(t[-1] + trace.dt - period) if (t.size and period > 0) \
+        else np.ones_like(t, dtype=bool)
+    last2 = trace.window(t[-1] + trace.dt - 2.0) if t.size else t.astype(bool)
+    span2 = min(2.0, duration)
+    out: dict[str, Any] = {
+        'scenario': trace.scenario, 'source': source, 'mode': mode,
+        'duration_s': duration, 'dt_s': float(trace.dt), 'joints': list(trace.joints),
+        'rms_error': [], 'rms_error_second_half': [], 'max_abs_error_last_period': [],
+        'steady_state_error': [], 'khat_final': [], 'kc_final': [],
+        'khat_settling_time_s': [], 'effort_rms': [], 'reversals_per_s': [],
+    }
+    for j in range(n):
+        e = err[:, j]
+        out['rms_error'].append(_clean(rms(e)))
+        out['rms_error_second_half'].append(_clean(rms(e[second_half])))
+        out['max_abs_error_last_period'].append(
+            _clean(float(np.max(np.abs(e[last_period]))) if last_period.any() else math.nan))
+        out['steady_state_error'].append(
+            None if half is None else _clean(steady_state_error(t, e, half)))
+        out['khat_final'].append(_clean(float(trace.khat[-1, j])) if t.size else None)
+        out['kc_final'].append(_clean(float(trace.kc[-1, j])) if t.size else None)
+        out['khat_settling_time_s'].append(settling_time(t, trace.khat[:, j], trace.kc[:, j]))
+        out['effort_rms'].append(_clean(rms(trace.u[:, j])))
+        signs = np.sign(trace.v[last2, j])
+        signs = signs[signs != 0]
+        flips = int(np.count_nonzero(signs[1:] != signs[:-1])) if signs.size > 1 else 0
+        out['reversals_per_s'].append(flips / span2 if span2 > 0 else None)
+    if timing is not None:
+        out['timing'] = dict(timing)
+    return out

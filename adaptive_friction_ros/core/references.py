@@ -1,0 +1,57 @@
+"""Reference trajectories per joint: square wave, sine and constant.
+
+Each sample is (position, velocity, acceleration).  The square wave starts at +A for the
+first half period and its derivatives are zero (the jumps are steps, as in the paper).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+__all__ = ['Reference', 'make_reference', 'square_half_period']
+
+Sample = tuple[list[float], list[float], list[float]]
+
+
+class Reference:
+    """A per-joint reference: ``shape[i]`` with ``amplitude``, ``period``, ``offset``."""
+
+    def __init__(self, *, shape: Sequence[str], amplitude: Sequence[float],
+                 period: Sequence[float], offset: Sequence[float]) -> None:
+        self.shape = list(shape)
+        self.amplitude = [float(a) for a in amplitude]
+        self.period = [float(p) for p in period]
+        self.offset = [float(o) for o in offset]
+        self.n = len(self.shape)
+
+    def sample(self, t: float) -> Sample:
+        """Return (positions, velocities, accelerations) at time ``t`` in seconds."""
+        pos, vel, acc = [0.0] * self.n, [0.0] * self.n, [0.0] * self.n
+        for i in range(self.n):
+            shape, a, p, c = self.shape[i], self.amplitude[i], self.period[i], self.offset[i]
+            if shape == 'square':
+                phase = (t / p) % 1.0
+                pos[i] = c + (a if phase < 0.5 else -a)
+            elif shape == 'sine':
+                w = 2.0 * math.pi / p
+                sw, cw = math.sin(w * t), math.cos(w * t)
+                pos[i] = c + a * sw
+                vel[i] = a * w * cw
+                acc[i] = -a * w * w * sw
+            else:
+                pos[i] = c
+        return pos, vel, acc
+
+
+def make_reference(params: Mapping[str, Any]) -> Reference:
+    """Build a :class:`Reference` from a validated ``reference`` section."""
+    return Reference(shape=params['shape'], amplitude=params['amplitude'],
+                     period=params['period'], offset=params['offset'])
+
+
+def square_half_period(params: Mapping[str, Any]) -> float | None:
+    """Return the half period of a square-wave reference (all joints square), else None."""
+    if params and all(s == 'square' for s in params.get('shape', [])):
+        return 0.5 * min(params['period'])
+    return None

@@ -1,0 +1,199 @@
+"""Scenario files: ROS params files holding the parameters of every node for one run.
+
+A scenario is ``config/scenarios/NAME.yaml``::
+
+    launcher:   {ros__parameters: {description: "...", duration: 10.0}}
+    plant:      {ros__parameters: {...}}
+    reference:  {ros__parameters: {...}}
+    estimator:  {ros__parameters: {...}}
+    controller: {ros__parameters: {...}}
+
+The same file is passed to every node with ``--ros-args --params-file`` (each node reads
+its own section) and to the offline simulator.  The gains the chosen laws use must be
+stated explicitly (:data:`REQUIRED`); everything else has the defaults of
+:mod:`adaptive_friction_ros.core.params`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+from adaptive_friction_ros.core.params import (
+    ParameterError, ParamSpec, SECTIONS, parse_override, validate_section, validate_value, spec_for)
+from adaptive_friction_ros.core.timebase import period_ns
+
+__all__ = ['Scenario', 'ScenarioError', 'list_scenarios', 'scenario_file', 'load_scenario',
+           'scenario_dirs', 'REQUIRED']
+
+REQUIRED: dict[str, dict[str, tuple[str, ...]]] = {
+    'plant': {'*': ('kc',)},
+    'estimator': {'lyapunov': ('shape', 'k', 'mu'), 'periodic': ('period_T', 'gain_P'),
+                  'state_periodic': ('gain_P',), 'gradient': ('gradient_gain',),
+                  'fixed': ('khat_initial',)},
+    'controller': {'feedback_linearization': ('g1', 'g2'),
+                   'sliding_surface': ('alpha', 'lambda'), 'computed_torque': ('kp', 'kv')},
+}
+
+_DURATION = ParamSpec('duration', 'float', 10.0, 'Run length, s.', 0.0, 1e7, positive=True)
+
+
+class ScenarioError(ValueError):
+    """A scenario cannot be found or is invalid; the message is one line."""
+
+
+@dataclass
+class Scenario:
+    """A validated scenario: the parameters of every node plus run length and step."""
+
+    name: str
+    description: str
+    duration: float
+    dt_ns: int
+    params: dict[str, dict[str, Any]]
+    path: Path | None = None
+
+    @property
+    def dt(self) -> float:
+        """Step in seconds."""
+        return self.dt_ns / 1e9
+
+    @property
+    def joints(self) -> list[str]:
+        """Joint names."""
+        return list(self.params['plant']['joints'])
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps in ``duration``."""
+        return int(round(self.duration * 1e9 / self.dt_ns))
+
+
+def scenario_dirs() -> list[Path]:
+    """Directories searched for scenario files, most specific first."""
+    dirs = []
+    if os.environ.get('AFR_SCENARIO_DIR'):
+        dirs.append(Path(os.environ['AFR_SCENARIO_DIR']))
+    here = Path(__file__).resolve()
+    dirs.append(here.parents[2] / 'config' / 'scenarios')            # source tree
+    if len(here.parents) > 5:
+        dirs.append(here.parents[5] / 'share' / 'adaptive_friction_ros' / 'config'
+                    / 'scenarios')                                   # colcon/pip prefix
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        if prefix:
+            dirs.append(Path(prefix) / 'share' / 'adaptive_friction_ros' / 'config'
+                        / 'scenarios')
+    return [d for d in dirs if d.is_dir()]
+
+
+def list_scenarios() -> list[str]:
+    """Names of the scenarios that can be loaded by name."""
+    names: set[str] = set()
+    for d in scenario_dirs():
+        names.update(p.stem for p in d.glob('*.yaml'))
+    return sorted(names)
+
+
+def scenario_file(name: str) -> Path:
+    """Return the file of scenario ``name``; raise :class:`ScenarioError` if unknown."""
+    for d in scenario_dirs():
+        path = d / f'{name}.yaml'
+        if path.is_file():
+            return path
+    known = ', '.join(list_scenarios()) or '(none found)'
+    raise ScenarioError(f'unknown scenario {name!r}; known scenarios: {known}')
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ScenarioError(f'{path}: cannot read: {first}') from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f'{path}: expected a mapping of node sections')
+    return data
+
+
+def _section(data: Mapping[str, Any], name: str, path: Path) -> dict[str, Any]:
+    node = data.get(name)
+    if node is None:
+        return {}
+    if not isinstance(node, dict) or not isinstance(node.get('ros__parameters', {}), dict):
+        raise ScenarioError(f'{path}: section {name!r} must hold ros__parameters')
+    return dict(node.get('ros__parameters') or {})
+
+
+def _check_required(raw: Mapping[str, dict[str, Any]]) -> None:
+    for section, by_law in REQUIRED.items():
+        values = raw[section]
+        law = values.get('law', spec_for(section, 'law').default if section != 'plant'
+                         else '*')
+        for key in by_law.get('*', ()) + by_law.get(law, ()):
+            if key not in values:
+                why = f'required by law {law}' if law != '*' else 'required'
+                raise ParameterError(f'{section}.{key}', f'missing ({why})')
+
+
+def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
+                  dt: float | None = None, duration: float | None = None,
+                  extra_files: Iterable[str | Path] = ()) -> Scenario:
+    """Load, override and validate a scenario.
+
+    ``name_or_path`` is a scenario name or a YAML path; ``overrides`` are
+    ``node.param=value`` strings; ``dt`` (s) sets every node's ``rate_hz``;
+    ``extra_files`` are further params files layered on top (like ``--params-file``).
+    Every problem raises :class:`ScenarioError` with a one-line message naming the key.
+    """
+    text = str(name_or_path)
+    path = Path(text) if (text.endswith(('.yaml', '.yml')) or os.sep in text) \
+        else scenario_file(text)
+    if not path.is_file():
+        raise ScenarioError(f'{path}: no such scenario file')
+    data = _read_yaml(path)
+    unknown = set(data) - set(SECTIONS) - {'launcher', 'recorder', '/**'}
+    if unknown:
+        raise ScenarioError(f'{path}: unknown section(s) {", ".join(sorted(unknown))}; '
+                            f'known: launcher, {", ".join(SECTIONS)}')
+    raw = {name: _section(data, name, path) for name in SECTIONS}
+    launcher = _section(data, 'launcher', path)
+    for extra in extra_files:
+        more = _read_yaml(Path(extra))
+        for name in SECTIONS:
+            raw[name].update(_section(more, name, Path(extra)))
+        launcher.update(_section(more, 'launcher', Path(extra)))
+    try:
+        _check_required(raw)
+        for item in overrides:
+            section, key, value = parse_override(item)
+            raw[section][key] = value
+        if dt is not None:
+            if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
+                raise ParameterError('dt', f'must be a positive number of seconds, got {dt!r}')
+            for section in ('plant', 'reference', 'estimator', 'controller'):
+                raw[section]['rate_hz'] = 1.0 / dt
+        joints = raw['plant'].get('joints', spec_for('plant', 'joints').default)
+        params = {}
+        for section in SECTIONS:
+            raw[section].setdefault('joints', joints)
+            params[section] = validate_section(section, raw[section])
+            if params[section]['joints'] != params['plant']['joints']:
+                raise ParameterError(f'{section}.joints',
+                                     f'{params[section]["joints"]} differ from plant.joints '
+                                     f'{params["plant"]["joints"]}')
+        dur = duration if duration is not None else launcher.get('duration', 10.0)
+        dur = validate_value(_DURATION, dur, key='duration')
+    except ParameterError as exc:
+        raise ScenarioError(f'{path.name}: {exc}') from None
+    rates = {s: params[s]['rate_hz'] for s in ('plant', 'controller', 'estimator', 'reference')}
+    if len({period_ns(r) for r in rates.values()}) != 1:
+        raise ScenarioError(f'{path.name}: rate_hz differs between nodes {rates}; a closed-loop '
+                            'run needs one step')
+    return Scenario(name=path.stem, description=str(launcher.get('description', '')),
+                    duration=float(dur), dt_ns=period_ns(params['plant']['rate_hz']),
+                    params=params, path=path)

@@ -1,0 +1,1 @@
+"""Simulated plants (single mass, two-link arm) with exact stiction, and the plant node."""
