@@ -1,0 +1,101 @@
+"""
+Shared pytest fixtures: install prefix, ROS domain ids, environments and process guard.
+
+Fixtures
+--------
+``install_prefix`` (session)
+    Path of the colcon package prefix (``.../install/adaptive_friction_ros``):
+    ``$AFR_INSTALL_PREFIX`` if set (``make test`` sets it), else one colcon build of the
+    repository into a temporary directory per session.
+``domain_id``
+    A ROS domain id unique to the test (locked against concurrent sessions).
+``node_env``
+    ``ros_env(domain_id)`` for the test: environment for the processes it starts.
+``process_guard``
+    :class:`afr_testing.ProcessGuard`: ``process_guard.popen([...], env=node_env)`` starts a
+    process in its own session; at teardown every tracked process group gets SIGINT, then
+    SIGKILL, and the test fails if anything had to be killed after that.
+``ros_context``
+    An initialised ``rclpy.Context`` on the test's domain id (shut down at teardown); create
+    observer nodes with ``rclpy.create_node(name, context=ros_context)``.
+
+Helpers (``from afr_testing import ...``): ``ros_env``, ``wait_for``, ``executable``,
+``node_names``, ``topic_publishers``, ``colcon_build``, ``EXECUTABLES``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from afr_testing import (  # noqa: F401  (re-exported for tests)
+    colcon_build, DomainAllocator, executable, EXECUTABLES, node_names, ProcessGuard,
+    REPO_ROOT, ros_env, set_session_prefix, topic_publishers, wait_for,
+)
+import pytest
+
+# In-process rclpy contexts (observer nodes in tests) must stay on the loopback too.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.pop('ROS_LOCALHOST_ONLY', None)
+
+_allocator = DomainAllocator()
+
+
+@pytest.fixture(scope='session')
+def repo_root() -> Path:
+    """Return the repository root (the directory holding package.xml)."""
+    return REPO_ROOT
+
+
+@pytest.fixture(scope='session')
+def install_prefix(tmp_path_factory) -> Path:
+    """Return the package prefix, building the repository with colcon if needed."""
+    env = os.environ.get('AFR_INSTALL_PREFIX')
+    if env:
+        prefix = Path(env)
+        if not (prefix / 'share' / 'adaptive_friction_ros' / 'package.xml').exists():
+            pytest.fail(f'AFR_INSTALL_PREFIX={env} is not a colcon prefix of the package '
+                        '(run `make build`)')
+    else:
+        prefix = colcon_build(tmp_path_factory.mktemp('colcon'), symlink_install=False)
+    set_session_prefix(prefix)
+    return prefix
+
+
+@pytest.fixture
+def domain_id():
+    """Return a ROS domain id no other running test holds (released after the test)."""
+    value = _allocator.acquire()
+    try:
+        yield value
+    finally:
+        _allocator.release(value)
+
+
+@pytest.fixture
+def node_env(domain_id, install_prefix) -> dict:
+    """Return the environment for processes of this test (domain id + sourced prefix)."""
+    return ros_env(domain_id, prefix=install_prefix)
+
+
+@pytest.fixture
+def process_guard(tmp_path):
+    """Track the processes a test starts; stop their groups at teardown, assert none left."""
+    guard = ProcessGuard(tmp_path / 'proc-logs')
+    yield guard
+    stray = guard.cleanup()
+    left = guard.leftovers()
+    assert not left, f'processes left running after the test: {left}'
+    assert not stray, f'processes escaped their process group and were killed: {stray}'
+
+
+@pytest.fixture
+def ros_context(domain_id):
+    """Return an initialised rclpy Context on the test's domain id."""
+    rclpy = pytest.importorskip('rclpy')
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        yield context
+    finally:
+        context.try_shutdown()
