@@ -1,4 +1,5 @@
-"""Reproduce the paper's figures 2-9 from our own offline runs and judge each claim.
+"""
+Reproduce the paper's figures 2-9 from our own offline runs and judge each claim.
 
 :func:`run_scenarios` simulates every scenario of DESIGN.md; :data:`CLAIMS` states what the
 paper (and the corrected EQUATIONS.md section 5) says about each figure, the numeric
@@ -14,12 +15,11 @@ from dataclasses import dataclass
 import time
 from typing import Callable, Iterable, Mapping, Sequence
 
-import numpy as np
-
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario, Scenario
 from adaptive_friction_ros.core.simulator import simulate
 from adaptive_friction_ros.core.trace import Trace
+import numpy as np
 
 #: Every scenario of DESIGN.md, in the order of the paper's figures.
 SCENARIOS = (
@@ -101,8 +101,8 @@ def _sse(name: str, *, above: float | None = None,
          below: float | None = None) -> Callable[[Mapping[str, Run]], Finding]:
     def check(runs: Mapping[str, Run]) -> Finding:
         sse = runs[name].metrics['steady_state_error'][0]
-        ok = sse is not None and (above is None or sse > above) and (below is None
-                                                                      or sse < below)
+        ok = (sse is not None and (above is None or sse > above)
+              and (below is None or sse < below))
         return Finding(f'steady-state error {_fmt(sse)}', ok)
     return check
 
@@ -260,14 +260,14 @@ def render_report(runs: Mapping[str, Run], findings: Sequence[tuple[Claim, Findi
     judged = sum(1 for _, f in findings if f.passed is not None)
     dts = sorted({run.metrics['dt_s'] for run in runs.values()})
     lines = [
-        '# Reproduction of the paper\'s figures 2-9',
+        "# Reproduction of the paper's figures 2-9",
         '',
         f'Produced by `{command}` (offline closed loop, control step '
         f'{", ".join(f"{d:g}" for d in dts)} s). {passed} of {judged} claims reproduced.',
         'The paper prints no numbers: "expected" is what EQUATIONS.md section 5 says a correct '
         'implementation reaches; "our criterion" is the bound our tests hold the runs to. '
         't5 = time after which khat stays within 5 % of kc; A = square-wave amplitude. '
-        'Figs. 7 and 9 are Ahn and Chen\'s methods; the constant-parameter gradient law '
+        "Figs. 7 and 9 are Ahn and Chen's methods; the constant-parameter gradient law "
         'stands in as the baseline there.',
         '',
         render_table(findings),

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import re
 
-from afr_testing import EXECUTABLES, REPO_ROOT
-import pytest
-
 from adaptive_friction_ros.core import params
 from adaptive_friction_ros.core.scenarios import list_scenarios
+from afr_testing import EXECUTABLES, REPO_ROOT
+import pytest
 
 README = (REPO_ROOT / 'README.md').read_text()
 

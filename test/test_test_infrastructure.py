@@ -12,7 +12,7 @@ import subprocess
 import sys
 
 from afr_testing import (
-    tagged_pids, DomainAllocator, PACKAGE, ProcessGuard, ros_env, site_packages, wait_for,
+    DomainAllocator, PACKAGE, ProcessGuard, ros_env, site_packages, tagged_pids, wait_for,
 )
 import pytest
 

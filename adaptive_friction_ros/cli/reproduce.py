@@ -1,4 +1,5 @@
-"""``reproduce``: run every paper scenario offline and judge the paper's claims.
+"""
+``reproduce``: run every paper scenario offline and judge the paper's claims.
 
 Writes ``OUT/REPORT.md`` (one row per claim of figures 2-9: the paper's words, the value
 EQUATIONS.md expects, our criterion, our number, a verdict), ``OUT/results.json``, and per
@@ -13,9 +14,9 @@ from pathlib import Path
 import shlex
 import sys
 
+from adaptive_friction_ros import reproduction
 from adaptive_friction_ros.cli.common import fail, write_json
 from adaptive_friction_ros.core.scenarios import list_scenarios, ScenarioError
-from adaptive_friction_ros import reproduction
 
 PROG = 'reproduce'
 

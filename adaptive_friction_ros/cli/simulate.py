@@ -1,4 +1,5 @@
-"""``simulate``: run a scenario's closed loop offline (no middleware).
+"""
+``simulate``: run a scenario's closed loop offline (no middleware).
 
 Writes ``OUT/metrics.json`` (DESIGN.md, ``source: "offline"``), ``OUT/trace.npz`` (t, x, v,
 xd, khat, kc, u per joint) and PNG figures (tracking, khat against kc, effort, error).
@@ -32,10 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help='override a parameter (YAML value), e.g. estimator.k=100; '
                              'repeatable')
     parser.add_argument('--dt', type=float, default=None,
-                        help='control step in s (sets every node\'s rate_hz; default: the '
-                             'scenario\'s, 0.001)')
+                        help="control step in s (sets every node's rate_hz; default: the "
+                             "scenario's, 0.001)")
     parser.add_argument('--duration', type=float, default=None,
-                        help='run length in s (default: the scenario\'s)')
+                        help="run length in s (default: the scenario's)")
     parser.add_argument('--out', type=Path, default=None,
                         help='output directory (default: out/simulate/SCENARIO)')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG figures')

@@ -7,10 +7,9 @@ from pathlib import Path
 import subprocess
 import sys
 
+from adaptive_friction_ros import reproduction
 from afr_testing import REPO_ROOT
 import pytest
-
-from adaptive_friction_ros import reproduction
 
 
 @pytest.fixture(scope='module')
