@@ -1,4 +1,5 @@
-r"""Friction models with exact stiction (EQUATIONS.md section 1).
+r"""
+Friction models with exact stiction (EQUATIONS.md section 1).
 
 While a joint moves the friction force opposes the velocity:
 
@@ -44,7 +45,7 @@ class FrictionModel:
 
     @property
     def is_plain_coulomb(self) -> bool:
-        """True for constant kc with no viscous or Stribeck term (closed-form steps)."""
+        """Return True for constant kc with no viscous or Stribeck term (closed-form steps)."""
         return (self.law == 'constant' and not any(self.viscous)
                 and not any(self.excess))
 

@@ -1,4 +1,5 @@
-r"""Plant models stepped with a zero-order hold and exact stiction.
+r"""
+Plant models stepped with a zero-order hold and exact stiction.
 
 :class:`Plant` integrates :math:`M(\theta)\ddot\theta = u - (V + G) - F` over one control
 period with the command ``u`` held constant (zero-order hold), saturated to the effort limit.
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-from adaptive_friction_ros.core.dynamics import ArmDynamics, MassDynamics, make_dynamics
+from adaptive_friction_ros.core.dynamics import ArmDynamics, make_dynamics, MassDynamics
 from adaptive_friction_ros.core.timebase import seconds
 from sim_plant.friction import FrictionModel, make_friction
 
@@ -32,7 +33,8 @@ def _sgn(x: float) -> float:
 
 
 class Plant:
-    """A joint-space plant (single masses or the two-link arm) with friction.
+    """
+    A joint-space plant (single masses or the two-link arm) with friction.
 
     State: positions ``x`` (m or rad), velocities ``v``, the time ``t_ns`` (integer ns) and
     ``u_applied``, the effort applied over the last step after saturation.

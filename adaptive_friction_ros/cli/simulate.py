@@ -15,7 +15,7 @@ import time
 from adaptive_friction_ros.cli.common import fail, ProgressBar, write_json
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import list_scenarios, load_scenario, ScenarioError
-from adaptive_friction_ros.core.simulator import simulate
+from adaptive_friction_ros.core.simulator import build_closed_loop
 
 PROG = 'simulate'
 
@@ -72,8 +72,12 @@ def main(args: list[str] | None = None) -> int:
     except OSError as exc:
         fail(PROG, f'cannot create {out}: {exc.strerror}')
     progress = None if ns.quiet or scenario.steps < 20000 else ProgressBar(scenario.name)
+    try:
+        loop = build_closed_loop(scenario)
+    except ValueError as exc:   # a parameter combination the core objects refuse
+        fail(PROG, f'{scenario.name}: {str(exc).splitlines()[0] if str(exc) else exc!r}')
     start = time.perf_counter()
-    trace = simulate(scenario, progress=progress)
+    trace = loop.run(scenario.steps, progress=progress)
     elapsed = time.perf_counter() - start
     metrics = compute_metrics(trace, source='offline', mode='offline')
     write_json(out / 'metrics.json', metrics)

@@ -1,4 +1,5 @@
-r"""Control laws with friction feed-forward (EQUATIONS.md sections 1, 3, 4).
+r"""
+Control laws with friction feed-forward (EQUATIONS.md sections 1, 3, 4).
 
 * :class:`FeedbackLinearization` (eq. 5, signs corrected):
   :math:`u = \hat k s - g_1 (x - x_d) - g_2 v`.

@@ -1,4 +1,5 @@
-r"""Rigid-body terms of the plant models, shared by the plant and by model-based laws.
+r"""
+Rigid-body terms of the plant models, shared by the plant and by model-based laws.
 
 Two-link planar arm (paper eqs. 30-33), :math:`\tau = M(\theta)\ddot\theta + V + G + F`::
 

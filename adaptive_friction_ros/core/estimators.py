@@ -1,4 +1,5 @@
-r"""Friction estimators: the Lyapunov family, the periodic laws and the baselines.
+r"""
+Friction estimators: the Lyapunov family, the periodic laws and the baselines.
 
 Every estimator has the same digital interface, called once per plant state::
 
@@ -20,8 +21,8 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from adaptive_friction_ros.core.dynamics import MassDynamics, make_dynamics
-from adaptive_friction_ros.core.shaping import Shaping, make_shaping
+from adaptive_friction_ros.core.dynamics import make_dynamics, MassDynamics
+from adaptive_friction_ros.core.shaping import make_shaping, Shaping
 
 __all__ = ['Estimator', 'LyapunovEstimator', 'PeriodicAdaptiveLaw', 'StatePeriodicLaw',
            'GradientLaw', 'FixedEstimate', 'make_estimator', 'sliding_error']
@@ -47,8 +48,8 @@ class Estimator:
     def __init__(self, params: Mapping[str, Any], *,
                  initial: Sequence[float] | None = None) -> None:
         self.n = len(params['joints'])
-        self._initial = [float(k) for k in (initial if initial is not None
-                                           else params['khat_initial'])]
+        source = initial if initial is not None else params['khat_initial']
+        self._initial = [float(k) for k in source]
         self.retune(params)
         self.reset()
 
@@ -96,7 +97,8 @@ class FixedEstimate(Estimator):
 
 
 class LyapunovEstimator(Estimator):
-    r"""The Lyapunov estimator :math:`\hat k = z - g(|v|)` in its exact digital form.
+    r"""
+    The Lyapunov estimator :math:`\hat k = z - g(|v|)` in its exact digital form.
 
     Continuous form (single mass): :math:`z' = g'(|v|)(u - \hat k s) s / m`, so that
     :math:`e' = -g'(|v|) e / m`.  Coupled multi-joint form (two-link arm):
@@ -214,7 +216,8 @@ class _SlidingLaw(Estimator):
 
 
 class PeriodicAdaptiveLaw(_SlidingLaw):
-    r"""Periodic adaptive law :math:`\hat k(t) = \hat k(t - T) - P s E(t)`, khat = 0 on [-T, 0).
+    r"""
+    Periodic adaptive law :math:`\hat k(t) = \hat k(t - T) - P s E(t)`, khat = 0 on [-T, 0).
 
     The memory holds one period ``T`` (s) of estimates at the step rate ``rate_hz``,
     indexed by the step time.  With ``memory_filter`` the value read from the previous
@@ -259,12 +262,13 @@ class PeriodicAdaptiveLaw(_SlidingLaw):
 
     @property
     def label(self) -> str:  # noqa: D102
-        return f'periodic T={self.period:g} P={self.gain:g}' + (' filtered' if self.filtered
-                                                              else '')
+        suffix = ' filtered' if self.filtered else ''
+        return f'periodic T={self.period:g} P={self.gain:g}' + suffix
 
 
 class StatePeriodicLaw(_SlidingLaw):
-    r"""State-periodic law: :math:`\hat k(x) = \hat k_{prev}(x) - P s E`.
+    r"""
+    State-periodic law: :math:`\hat k(x) = \hat k_{prev}(x) - P s E`.
 
     The memory is a table over position cells of width ``cell_size`` (indexed by
     ``x mod position_period`` when that is > 0, else over [position_min, position_max]).
@@ -353,7 +357,8 @@ LAWS: dict[str, type[Estimator]] = {
 
 def make_estimator(params: Mapping[str, Any], *,
                    initial: Sequence[float] | None = None) -> Estimator:
-    """Build the estimator named by ``params['law']`` from a validated section.
+    """
+    Build the estimator named by ``params['law']`` from a validated section.
 
     ``initial`` overrides ``khat_initial`` (used when the law changes at run time, so the
     new law starts from the current estimate).

@@ -1,4 +1,5 @@
-"""Run metrics: the ``metrics.json`` object of DESIGN.md, computed from a :class:`Trace`.
+"""
+Run metrics: the ``metrics.json`` object of DESIGN.md, computed from a :class:`Trace`.
 
 Per joint (arrays in ``joints`` order), with e = x - xd:
 
@@ -18,10 +19,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from adaptive_friction_ros.core.references import square_half_period
 from adaptive_friction_ros.core.trace import Trace
+import numpy as np
 
 __all__ = ['compute_metrics', 'settling_time', 'steady_state_error', 'rms']
 
@@ -45,12 +45,19 @@ def settling_time(t: np.ndarray, khat: np.ndarray, kc: np.ndarray, *,
     return float(t[0]) if idx.size == 0 else float(t[idx[-1] + 1])
 
 
-def steady_state_error(t: np.ndarray, err: np.ndarray, half_period: float) -> float | None:
-    """Mean |e| over the last 10 % of every complete half period of a square wave."""
+def steady_state_error(t: np.ndarray, err: np.ndarray, half_period: float,
+                       dt: float = 0.0) -> float | None:
+    """
+    Mean |e| over the last 10 % of every complete half period of a square wave.
+
+    Row k covers [t_k, t_k + dt): a half period is complete when the run reaches its end,
+    so the last one counts in a run of a whole number of half periods.
+    """
     if half_period <= 0.0 or not t.size:
         return None
     phase = np.mod(t + 1e-12, half_period) / half_period
-    whole = t < (np.floor((t[-1] + 1e-12) / half_period) * half_period)
+    end = t[-1] + max(float(dt), 0.0)
+    whole = t < (np.floor((end + 1e-9 * half_period) / half_period) * half_period)
     mask = (phase >= 0.9) & whole
     if not mask.any():
         mask = phase >= 0.9
@@ -86,7 +93,7 @@ def compute_metrics(trace: Trace, *, source: str, mode: str,
         out['max_abs_error_last_period'].append(
             _clean(float(np.max(np.abs(e[last_period]))) if last_period.any() else math.nan))
         out['steady_state_error'].append(
-            None if half is None else _clean(steady_state_error(t, e, half)))
+            None if half is None else _clean(steady_state_error(t, e, half, trace.dt)))
         out['khat_final'].append(_clean(float(trace.khat[-1, j])) if t.size else None)
         out['kc_final'].append(_clean(float(trace.kc[-1, j])) if t.size else None)
         out['khat_settling_time_s'].append(settling_time(t, trace.khat[:, j], trace.kc[:, j]))

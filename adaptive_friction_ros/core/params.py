@@ -1,4 +1,5 @@
-"""Parameter tables of every node, shared by the ROS nodes and the offline simulator.
+"""
+Parameter tables of every node, shared by the ROS nodes and the offline simulator.
 
 Each node section (``plant``, ``reference``, ``estimator``, ``controller``) is a tuple of
 :class:`ParamSpec`.  The ROS nodes declare exactly these parameters (with descriptions and
@@ -30,7 +31,8 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One parameter: name, default, description and admissible values.
+    """
+    One parameter: name, default, description and admissible values.
 
     ``kind`` is one of ``float``, ``int``, ``bool``, ``str``, ``float[]``, ``str[]``.
     ``per_joint`` arrays are broadcast from a single value to the number of joints.
@@ -74,7 +76,7 @@ _LINK_LENGTHS = ParamSpec('link_lengths', 'float[]', [2.0, 1.0],
 _GRAVITY = ParamSpec('gravity', 'float', 9.81, 'Gravity acceleration, m/s^2.', 0.0, 100.0)
 _SIGN = ParamSpec('sign_mode', 'str', 'intent',
                   'Compensation direction at rest: intent = sign of the feedback push '
-                  '(frees a stuck mass), velocity = the paper\'s literal sgn(v) (0 at rest).',
+                  "(frees a stuck mass), velocity = the paper's literal sgn(v) (0 at rest).",
                   choices=('intent', 'velocity'))
 _LAMBDA = ParamSpec('lambda', 'float', 10.0,
                     'Sliding-surface slope lambda in E = e_v + lambda e_x, 1/s.', 0.0, 1e4,
@@ -144,7 +146,7 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('mu', 'float[]', [1.0], 'lyapunov: shaping exponent/rate mu per joint.', 0.0,
               1e3, per_joint=True, positive=True),
     ParamSpec('coupled', 'bool', True,
-              'lyapunov, two_link: use the coupled form z\' = D S (a0 - M^-1 S khat); false = '
+              "lyapunov, two_link: use the coupled form z' = D S (a0 - M^-1 S khat); false = "
               'naive per-joint scalar law (biased, for comparison).'),
     ParamSpec('khat_initial', 'float[]', [0.0], 'Initial (fixed: constant) estimate per joint.',
               0.0, 1e9, per_joint=True),
@@ -167,7 +169,7 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('position_max', 'float', 2.0, 'state_periodic: upper end of the table, m.',
               -1e6, 1e6),
     ParamSpec('gradient_gain', 'float', 100.0,
-              'gradient: adaptation gain gamma in khat\' = -gamma s E.', 0.0, 1e6,
+              "gradient: adaptation gain gamma in khat' = -gamma s E.", 0.0, 1e6,
               positive=True),
 )
 
@@ -236,7 +238,8 @@ def _string(key: str, value: Any, spec: ParamSpec) -> str:
 
 def validate_value(spec: ParamSpec, value: Any, *, key: str | None = None,
                    n_joints: int | None = None) -> Any:
-    """Check and normalise one value against its spec; return the normalised value.
+    """
+    Check and normalise one value against its spec; return the normalised value.
 
     Arrays come back as lists; per-joint arrays given as one value are broadcast to
     ``n_joints`` entries when it is known.
@@ -277,7 +280,8 @@ def validate_value(spec: ParamSpec, value: Any, *, key: str | None = None,
 
 def validate_section(section: str, values: Mapping[str, Any], *,
                      n_joints: int | None = None) -> dict[str, Any]:
-    """Validate a section's values, fill defaults, broadcast per-joint arrays.
+    """
+    Validate a section's values, fill defaults, broadcast per-joint arrays.
 
     Unknown keys, wrong types, NaN and out-of-range values raise :class:`ParameterError`
     whose ``key`` is ``section.name``.
@@ -316,11 +320,22 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     if spec.kind == 'str' and not isinstance(value, str):
         value = str(rhs).strip()
     if spec.kind == 'float' and isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            pass
+        value = _float_or_text(value)
+    if spec.kind == 'float[]':
+        # YAML 1.1 reads nan / inf (without the dot) as text; take them as numbers so the
+        # range check reports them ("NaN is not allowed") instead of "expected a number"
+        if isinstance(value, str):
+            value = _float_or_text(value)
+        elif isinstance(value, list):
+            value = [_float_or_text(v) if isinstance(v, str) else v for v in value]
     return section, name, value
+
+
+def _float_or_text(text: str) -> float | str:
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def as_sequence(values: Sequence[float] | float) -> list[float]:

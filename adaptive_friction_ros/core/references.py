@@ -1,4 +1,5 @@
-"""Reference trajectories per joint: square wave, sine and constant.
+"""
+Reference trajectories per joint: square wave, sine and constant.
 
 Each sample is (position, velocity, acceleration).  The square wave starts at +A for the
 first half period and its derivatives are zero (the jumps are steps, as in the paper).

@@ -1,4 +1,5 @@
-"""Scenario files: ROS params files holding the parameters of every node for one run.
+"""
+Scenario files: ROS params files holding the parameters of every node for one run.
 
 A scenario is ``config/scenarios/NAME.yaml``::
 
@@ -22,11 +23,11 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import yaml
-
 from adaptive_friction_ros.core.params import (
-    ParameterError, ParamSpec, SECTIONS, parse_override, validate_section, validate_value, spec_for)
+    ParameterError, ParamSpec, parse_override, SECTIONS, spec_for, validate_section,
+    validate_value)
 from adaptive_friction_ros.core.timebase import period_ns
+import yaml
 
 __all__ = ['Scenario', 'ScenarioError', 'list_scenarios', 'scenario_file', 'load_scenario',
            'scenario_dirs', 'REQUIRED']
@@ -70,7 +71,7 @@ class Scenario:
 
     @property
     def steps(self) -> int:
-        """Number of control steps in ``duration``."""
+        """Return the number of control steps in ``duration``."""
         return int(round(self.duration * 1e9 / self.dt_ns))
 
 
@@ -140,10 +141,26 @@ def _check_required(raw: Mapping[str, dict[str, Any]]) -> None:
                 raise ParameterError(f'{section}.{key}', f'missing ({why})')
 
 
+def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
+    """Cross-parameter rules the core objects would otherwise reject at construction."""
+    for section in ('plant', 'estimator', 'controller'):
+        values = params[section]
+        if values['model'] == 'two_link' and len(values['joints']) != 2:
+            raise ParameterError(f'{section}.model',
+                                 f'two_link needs exactly 2 joints, got {len(values["joints"])}')
+    est = params['estimator']
+    if est['law'] == 'state_periodic' and est['position_period'] <= 0.0 \
+            and est['position_max'] <= est['position_min']:
+        raise ParameterError('estimator.position_max',
+                             f'{est["position_max"]:g} must be above position_min '
+                             f'{est["position_min"]:g}')
+
+
 def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
                   dt: float | None = None, duration: float | None = None,
                   extra_files: Iterable[str | Path] = ()) -> Scenario:
-    """Load, override and validate a scenario.
+    """
+    Load, override and validate a scenario.
 
     ``name_or_path`` is a scenario name or a YAML path; ``overrides`` are
     ``node.param=value`` strings; ``dt`` (s) sets every node's ``rate_hz``;
@@ -186,6 +203,7 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
                 raise ParameterError(f'{section}.joints',
                                      f'{params[section]["joints"]} differ from plant.joints '
                                      f'{params["plant"]["joints"]}')
+        _check_consistency(params)
         dur = duration if duration is not None else launcher.get('duration', 10.0)
         dur = validate_value(_DURATION, dur, key='duration')
     except ParameterError as exc:

@@ -1,4 +1,5 @@
-r"""Shaping functions g(|v|) of the Lyapunov estimator family (EQUATIONS.md section 2).
+r"""
+Shaping functions g(|v|) of the Lyapunov estimator family (EQUATIONS.md section 2).
 
 The estimator is :math:`\hat k = z - g(|v|)` with :math:`z' = g'(|v|)(u - \hat k s) s / m`,
 which gives :math:`e' = -g'(|v|) e / m` for :math:`e = k_c - \hat k` while the mass moves.
@@ -37,7 +38,8 @@ class Shaping:
         raise NotImplementedError
 
     def chord(self, s0: float, s1: float) -> float:
-        """Return (g(s1) - g(s0)) / (s1 - s0), or g'(s0) when the speeds are equal.
+        """
+        Return (g(s1) - g(s0)) / (s1 - s0), or g'(s0) when the speeds are equal.
 
         Computed without cancellation, so the chord stays accurate for tiny speed changes.
         """
@@ -48,7 +50,8 @@ class Shaping:
 
 
 class PowerShaping(Shaping):
-    r"""Friedland-Park shape :math:`g = k |v|^\mu`, :math:`g' = k \mu |v|^{\mu-1}`.
+    r"""
+    Friedland-Park shape :math:`g = k |v|^\mu`, :math:`g' = k \mu |v|^{\mu-1}`.
 
     With mu > 1, g'(0) = 0: the estimate cannot learn while the mass is at rest.
     """
@@ -77,7 +80,8 @@ class PowerShaping(Shaping):
 
 
 class ExponentialShaping(Shaping):
-    r"""Proposed shape :math:`g = -k e^{-\mu |v|}`, :math:`g' = k \mu e^{-\mu |v|}`.
+    r"""
+    Proposed shape :math:`g = -k e^{-\mu |v|}`, :math:`g' = k \mu e^{-\mu |v|}`.
 
     g'(0) = k mu > 0, so the estimate learns while the mass is stuck.
     """
@@ -98,7 +102,8 @@ class ExponentialShaping(Shaping):
 
 
 class LogSigmoidShaping(Shaping):
-    r"""Log-sigmoid shape :math:`g = -k \ln(1 + e^{-\mu |v|})`.
+    r"""
+    Log-sigmoid shape :math:`g = -k \ln(1 + e^{-\mu |v|})`.
 
     :math:`g' = k \mu e^{-\mu |v|} / (1 + e^{-\mu |v|})`, bounded by k mu / 2.
     """

@@ -1,4 +1,5 @@
-"""Offline closed loop: the plant, reference, estimator and controller of a scenario.
+"""
+Offline closed loop: the plant, reference, estimator and controller of a scenario.
 
 One step is exactly the lockstep ROS step (docs/ARCHITECTURE.md)::
 
@@ -15,11 +16,11 @@ from typing import Callable
 
 from adaptive_friction_ros.core.control import Controller, make_controller
 from adaptive_friction_ros.core.estimators import Estimator, make_estimator
-from adaptive_friction_ros.core.references import Reference, make_reference
+from adaptive_friction_ros.core.references import make_reference, Reference
 from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
-from sim_plant.models import Plant, make_plant
+from sim_plant.models import make_plant, Plant
 
 __all__ = ['ClosedLoop', 'build_closed_loop', 'simulate']
 

@@ -1,4 +1,5 @@
-"""Integer-nanosecond step times shared by the offline simulator and the ROS nodes.
+"""
+Integer-nanosecond step times shared by the offline simulator and the ROS nodes.
 
 Every time is carried as an integer number of nanoseconds and converted to seconds in one
 place, so a lockstep ROS run (message stamps are sec + nanosec) and the offline simulator
@@ -20,7 +21,7 @@ def period_ns(rate_hz: float) -> int:
 
 
 def seconds(ns: int) -> float:
-    """Convert integer nanoseconds to seconds (the one conversion everyone uses)."""
+    """Return integer nanoseconds as a float number of s; the one conversion everyone uses."""
     return ns / NS_PER_S
 
 

@@ -1,4 +1,5 @@
-"""Per-step traces of a closed-loop run (offline, lockstep ROS or read back from a bag).
+"""
+Per-step traces of a closed-loop run (offline, lockstep ROS or read back from a bag).
 
 Row k holds the state at step k (time ``t[k]``, positions ``x``, velocities ``v``), the
 reference sample (``xd``, ``vd``, ``ad``), the estimate ``khat`` computed from that state,
@@ -40,7 +41,7 @@ class Trace:
 
     @property
     def n_steps(self) -> int:
-        """Number of recorded steps K."""
+        """Return the number of recorded steps K."""
         return int(self.t.shape[0])
 
     @property

@@ -1,0 +1,402 @@
+"""Estimators: the exact digital Lyapunov recursion, hold rules, projection, periodic laws."""
+
+from __future__ import annotations
+
+import math
+import random
+
+from adaptive_friction_ros.core import estimators as est_mod
+from adaptive_friction_ros.core.estimators import (
+    FixedEstimate, GradientLaw, LyapunovEstimator, make_estimator, PeriodicAdaptiveLaw,
+    sliding_error, StatePeriodicLaw)
+from adaptive_friction_ros.core.params import validate_section
+from adaptive_friction_ros.core.shaping import make_shaping
+import pytest
+from sim_plant.models import make_plant
+
+DT_NS = 1_000_000
+DT = 1e-3
+ZERO_REF = ([0.0], [0.0], [0.0])
+
+
+def _section(n=1, **values):
+    values.setdefault('joints', [f'j{i}' for i in range(n)])
+    return validate_section('estimator', values)
+
+
+def _lyapunov(**values):
+    return make_estimator(_section(law='lyapunov', **values))
+
+
+def _feed(est, t, x, v, u, dt=DT, ref=ZERO_REF):
+    return est.update(t=t, dt=dt, x=[x], v=[v], u=[u], ref=ref)
+
+
+# -- the exact recursion e_{k+1} = (1 - sigma_k dt / m) e_k ------------------------------
+
+@pytest.mark.parametrize('shape,k,mu', [('exponential', 135.0, 1.0), ('power', 10.0, 2.0),
+                                        ('log_sigmoid', 270.0, 1.0), ('power', 3.0, 1.0)])
+@pytest.mark.parametrize('mass,direction', [(1.0, 1.0), (2.5, -1.0)])
+def test_digital_recursion_is_exact_on_a_moving_mass(shape, k, mu, mass, direction):
+    """
+    Plant moving without reversal: every step obeys e_{k+1} = (1 - sigma_k dt/m) e_k.
+
+    Derivation from the update: khat_{k+1} = khat_k + sigma [(s u - khat_k) dt/m - d|v|]
+    and the plant gives d|v| = (s u - kc) dt/m exactly, so e_{k+1} = (1 - sigma dt/m) e_k
+    with sigma the chord slope of g between |v_k| and |v_{k+1}|.
+    """
+    kc = 50.0
+    plant = make_plant(validate_section('plant', {
+        'joints': ['j'], 'kc': [kc], 'mass': mass, 'initial_velocity': [0.05 * direction]}))
+    est = _lyapunov(shape=[shape], k=[k], mu=[mu], mass=mass, khat_initial=[3.0])
+    g = make_shaping(shape, k, mu)
+    rng = random.Random(7)
+    khat = _feed(est, 0.0, plant.x[0], plant.v[0], 0.0)[0]
+    worst, steps, moved = 0.0, 3000, 0.0
+    for n in range(1, steps + 1):
+        # keep |v| between 0.05 and ~3 without a reversal: accelerate, then brake
+        speed = abs(plant.v[0])
+        push = rng.uniform(1.0, 20.0) if speed < 1.0 else rng.uniform(-15.0, 5.0)
+        u = direction * (kc + push * mass)
+        v0 = plant.v[0]
+        plant.step([u], DT_NS)
+        v1 = plant.v[0]
+        assert v1 * direction > 0.0, 'the plant reversed; the test data is wrong'
+        e0 = kc - khat
+        khat = _feed(est, n * DT, plant.x[0], v1, plant.u_applied[0])[0]
+        sigma = g.chord(abs(v0), abs(v1))
+        assert 0.0 < sigma * DT / mass < 1.0
+        residual = abs((kc - khat) - (1.0 - sigma * DT / mass) * e0)
+        worst = max(worst, residual)
+        moved = max(moved, abs(v1))
+    assert worst <= 1e-12, f'recursion residual {worst:.3g}'
+    assert moved > 1.0
+    assert abs(kc - khat) < abs(kc - 3.0)  # and the estimate did converge towards kc
+
+
+def test_breakaway_step_obeys_the_recursion():
+    """From rest to moving, the chord from |v| = 0 keeps the recursion exact."""
+    kc, mass = 50.0, 1.0
+    plant = make_plant(validate_section('plant', {'joints': ['j'], 'kc': [kc]}))
+    est = _lyapunov(khat_initial=[20.0])
+    g = make_shaping('exponential', 135.0, 1.0)
+    _feed(est, 0.0, 0.0, 0.0, 0.0)
+    u = 75.0
+    plant.step([u], DT_NS)
+    assert plant.v[0] > 0.0
+    khat = _feed(est, DT, plant.x[0], plant.v[0], u)[0]
+    sigma = g.chord(0.0, plant.v[0])
+    assert kc - khat == pytest.approx((1.0 - sigma * DT / mass) * (kc - 20.0), abs=1e-12)
+
+
+def test_dead_beat_cap_for_unbounded_slope():
+    """Cap: power mu < 1 has g'(0) = inf: sigma dt / m is capped at 1, so e_1 = 0."""
+    kc = 50.0
+    plant = make_plant(validate_section('plant', {'joints': ['j'], 'kc': [kc]}))
+    est = _lyapunov(shape=['power'], k=[1000.0], mu=[0.5], khat_initial=[0.0])
+    _feed(est, 0.0, 0.0, 0.0, 0.0)
+    plant.step([60.0], DT_NS)
+    khat = _feed(est, DT, plant.x[0], plant.v[0], 60.0)[0]
+    assert make_shaping('power', 1000.0, 0.5).chord(0.0, plant.v[0]) * DT > 1.0
+    assert khat == pytest.approx(kc, abs=1e-9)
+
+
+# -- hold rules, intent sign at rest, projection -------------------------------------------
+
+def test_hold_on_first_sample_and_non_positive_dt():
+    est = _lyapunov(khat_initial=[7.0])
+    assert _feed(est, 0.0, 0.0, 0.1, 80.0) == [7.0]
+    assert _feed(est, 0.0, 0.0, 0.2, 80.0, dt=0.0) == [7.0]
+    assert _feed(est, 0.0, 0.0, 0.3, 80.0, dt=-1e-3) == [7.0]
+
+
+@pytest.mark.parametrize('v0,v1', [(0.5, -0.2), (-0.3, 0.01), (0.4, 0.0), (-0.2, 0.0)])
+def test_hold_when_a_moving_mass_reverses_or_stops(v0, v1):
+    est = _lyapunov(khat_initial=[12.5])
+    _feed(est, 0.0, 0.0, v0, 0.0)
+    assert _feed(est, DT, 0.0, v1, 30.0) == [12.5]
+    if v1 != 0.0:
+        # the next step in the new direction updates again
+        assert _feed(est, 2 * DT, 0.0, 1.01 * v1, 30.0 * math.copysign(1.0, v1)) != [12.5]
+
+
+def test_intent_sign_learns_while_stuck():
+    """At rest at both ends: s = sgn(u), sigma = g'(0) = k mu; the estimate rises."""
+    est = _lyapunov(khat_initial=[10.0], sign_mode='intent')
+    _feed(est, 0.0, 0.0, 0.0, 0.0)
+    k0 = 10.0
+    for n, u in enumerate([40.0, -40.0, 25.0], start=1):
+        k1 = _feed(est, n * DT, 0.0, 0.0, u)[0]
+        s = math.copysign(1.0, u)
+        assert k1 == pytest.approx(k0 + 135.0 * (s * u - k0) * DT, rel=1e-15)
+        assert k1 > k0
+        k0 = k1
+    # no push (u = 0): s = 0, hold
+    assert _feed(est, 4 * DT, 0.0, 0.0, 0.0) == [k0]
+
+
+def test_velocity_sign_holds_while_stuck():
+    """The paper's literal sgn(0) = 0 never learns at rest (why Fig. 4c/e stay stuck)."""
+    est = _lyapunov(khat_initial=[10.0], sign_mode='velocity')
+    _feed(est, 0.0, 0.0, 0.0, 0.0)
+    for n in range(1, 100):
+        assert _feed(est, n * DT, 0.0, 0.0, 40.0) == [10.0]
+
+
+def test_friedland_park_cannot_learn_while_stuck():
+    """Friedland-Park mu = 2: g'(0) = 0, so the intent sign does not help either."""
+    est = _lyapunov(shape=['power'], k=[10.0], mu=[2.0], khat_initial=[0.0])
+    _feed(est, 0.0, 0.0, 0.0, 0.0)
+    for n in range(1, 100):
+        assert _feed(est, n * DT, 0.0, 0.0, 20.0) == [0.0]
+
+
+def test_projection_to_zero_and_khat_max():
+    est = _lyapunov(khat_initial=[5.0], khat_max=[60.0])
+    _feed(est, 0.0, 0.0, 1.0, 0.0)
+    # |v| jumps up far more than the effort explains: the update goes negative -> 0
+    assert _feed(est, DT, 0.0, 3.0, 0.0) == [0.0]
+    # |v| falls far more than friction explains: the update overshoots -> khat_max
+    assert _feed(est, 2 * DT, 0.0, 0.1, 0.0) == [60.0]
+    assert make_estimator(_section(law='fixed', khat_initial=[90.0], khat_max=[60.0])).khat \
+        == [60.0]
+
+
+def test_reset_and_retune_keep_the_contract():
+    est = _lyapunov(khat_initial=[4.0])
+    _feed(est, 0.0, 0.0, 0.0, 0.0)
+    _feed(est, DT, 0.0, 0.0, 50.0)
+    assert est.khat != [4.0]
+    current = list(est.khat)
+    est.retune(_section(law='lyapunov', k=[50.0]))
+    assert est.khat == current and est.shapes[0].k == 50.0
+    est.reset()
+    assert est.khat == [4.0]
+    assert _feed(est, 2 * DT, 0.0, 0.0, 50.0) == [4.0]  # first sample after reset: hold
+
+
+# -- the coupled arm form reduces to the scalar law for a decoupled diagonal M ------------
+
+class _Diagonal:
+    """A decoupled plant model: M = diag(m), V = G = 0."""
+
+    def __init__(self, masses):
+        self.masses = list(masses)
+        self.n = len(masses)
+
+    def bias(self, th, w):
+        return [0.0] * self.n
+
+    def inertia(self, th):
+        return [[m if i == j else 0.0 for j, _ in enumerate(self.masses)]
+                for i, m in enumerate(self.masses)]
+
+    def inverse_inertia(self, th):
+        return [[1.0 / m if i == j else 0.0 for j, _ in enumerate(self.masses)]
+                for i, m in enumerate(self.masses)]
+
+
+def _closed_loop_data(mass, kc, amplitude, shape, k, mu, steps=4000):
+    """Run a single mass under feedback linearisation + its scalar estimator."""
+    plant = make_plant(validate_section('plant', {'joints': ['j'], 'kc': [kc], 'mass': mass}))
+    est = _lyapunov(shape=[shape], k=[k], mu=[mu], mass=mass)
+    rows, khats = [], []
+    for n in range(steps):
+        t = n * DT
+        xd = amplitude if (t % 2.0) < 1.0 else -amplitude
+        x, v, ua = plant.x[0], plant.v[0], plant.u_applied[0]
+        khat = est.update(t=t, dt=DT if n else 0.0, x=[x], v=[v], u=[ua], ref=ZERO_REF)[0]
+        rows.append((t, x, v, ua))
+        khats.append(khat)
+        fb = -200.0 * (x - xd) - 20.0 * v
+        s = math.copysign(1.0, v) if v else (math.copysign(1.0, fb) if fb else 0.0)
+        plant.step([fb + khat * s], DT_NS)
+    return rows, khats
+
+
+def test_coupled_form_reduces_to_scalar_for_diagonal_inertia():
+    masses = [1.0, 3.0]
+    a_rows, a_khat = _closed_loop_data(masses[0], 50.0, 1.0, 'exponential', 135.0, 1.0)
+    b_rows, b_khat = _closed_loop_data(masses[1], 120.0, 0.2, 'log_sigmoid', 200.0, 2.0)
+    params = _section(n=2, law='lyapunov', model='two_link', coupled=True,
+                      shape=['exponential', 'log_sigmoid'], k=[135.0, 200.0], mu=[1.0, 2.0])
+    est = make_estimator(params)
+    assert not est._scalar
+    est.dynamics = _Diagonal(masses)
+    worst, stuck_steps, moving_steps = 0.0, 0, 0
+    for n, (ra, rb) in enumerate(zip(a_rows, b_rows)):
+        khat = est.update(t=ra[0], dt=DT if n else 0.0, x=[ra[1], rb[1]], v=[ra[2], rb[2]],
+                          u=[ra[3], rb[3]], ref=None)
+        for got, want in zip(khat, (a_khat[n], b_khat[n])):
+            worst = max(worst, abs(got - want) / max(1.0, abs(want)))
+        stuck_steps += ra[2] == 0.0
+        moving_steps += ra[2] != 0.0
+    assert worst < 1e-12, f'coupled vs scalar: {worst:.3g}'
+    # the data exercised sticking (intent learning, holds) and motion
+    assert stuck_steps > 10 and moving_steps > 1000
+    assert a_khat[-1] == pytest.approx(50.0, rel=1e-3)
+    assert b_khat[-1] == pytest.approx(120.0, rel=1e-3)
+
+
+def test_arm_coupled_estimator_error_dynamics():
+    """Coupled form on the arm, one moving step: e_1 = (I - dt D S M^-1 S) e_0 to O(dt^2)."""
+    from adaptive_friction_ros.core.dynamics import ArmDynamics
+
+    dyn = ArmDynamics(masses=[2.0, 1.0], lengths=[2.0, 1.0], gravity=9.81)
+    kc = [500.0, 100.0]
+    params = _section(n=2, law='lyapunov', model='two_link', coupled=True,
+                      shape=['exponential', 'exponential'], k=[10.0, 100.0], mu=[1.0, 1.0],
+                      khat_initial=[300.0, 40.0])
+    est = make_estimator(params)
+    th, w = [0.3, -0.4], [0.8, -1.2]
+    tau = [700.0, -50.0]
+    # one explicit Euler step of the true dynamics (the estimator is exact to O(dt^2) here)
+    h = 1e-6
+    minv = dyn.inverse_inertia(th)
+    bias = dyn.bias(th, w)
+    s = [1.0, -1.0]
+    net = [tau[i] - bias[i] - kc[i] * s[i] for i in range(2)]
+    acc = [sum(minv[i][j] * net[j] for j in range(2)) for i in range(2)]
+    w1 = [w[i] + h * acc[i] for i in range(2)]
+    est.update(t=0.0, dt=0.0, x=th, v=w, u=tau, ref=None)
+    khat = est.update(t=h, dt=h, x=th, v=w1, u=tau, ref=None)
+    e0 = [kc[0] - 300.0, kc[1] - 40.0]
+    d = [make_shaping('exponential', 10.0, 1.0).slope(0.8),
+         make_shaping('exponential', 100.0, 1.0).slope(1.2)]
+    for i in range(2):
+        de = -h * d[i] * s[i] * sum(minv[i][j] * s[j] * e0[j] for j in range(2))
+        # chord vs slope and the O(h) change of M: relative 1e-4 of the change
+        assert kc[i] - khat[i] == pytest.approx(e0[i] + de, abs=1e-4 * abs(de))
+        # ignoring the off-diagonal terms of M^-1 would be far outside that tolerance
+        diagonal_only = -h * d[i] * minv[i][i] * e0[i]
+        assert abs(diagonal_only - de) > 100 * 1e-4 * abs(de)
+
+
+# -- periodic law in time: memory indexing and the [1/4 1/2 1/4] filter --------------------
+
+def _periodic(filtered, size=10):
+    return make_estimator(_section(law='periodic', period_T=size * DT, gain_P=100.0,
+                                   memory_filter=filtered, **{'lambda': 10.0}))
+
+
+def _increments(n):
+    rng = random.Random(3)
+    return [rng.uniform(0.5, 2.0) for _ in range(n)]
+
+
+def _drive(est, increments):
+    """Feed states whose update increment -P s E is exactly d_k (x below xd, v = +1e-3)."""
+    out = []
+    for n, d in enumerate(increments):
+        v = 1e-3                     # s = +1
+        # E = v + lambda (x - xd) = -d / P  ->  -P s E = d
+        x = (-d / 100.0 - v) / 10.0
+        out.append(est.update(t=n * DT, dt=DT, x=[x], v=[v], u=[0.0], ref=ZERO_REF)[0])
+    return out
+
+
+def test_periodic_law_reads_the_value_one_period_ago():
+    size = 10
+    d = _increments(4 * size)
+    khat = _drive(_periodic(False, size), d)
+    for n in range(len(d)):
+        previous = khat[n - size] if n >= size else 0.0   # khat = 0 on [-T, 0)
+        assert khat[n] == pytest.approx(previous + d[n], rel=1e-12)
+
+
+def test_periodic_law_memory_filter_is_centred_on_the_previous_period():
+    size = 10
+    d = _increments(4 * size)
+    khat = _drive(_periodic(True, size), d)
+
+    def old(j):
+        return khat[j] if j >= 0 else 0.0
+
+    for n in range(len(d)):
+        m = n - size
+        recalled = 0.25 * old(m - 1) + 0.5 * old(m) + 0.25 * old(m + 1)
+        assert khat[n] == pytest.approx(recalled + d[n], rel=1e-12)
+
+
+def test_periodic_law_index_follows_the_step_time():
+    est = _periodic(False, 10)
+    first = est.update(t=0.003, dt=DT, x=[-0.1], v=[1e-3], u=[0.0], ref=ZERO_REF)[0]
+    row = est._memory[0]
+    assert first == pytest.approx(99.9) and row[3] == first
+    assert sum(1 for r in row if r) == 1
+    # one period later (t + T, same cell of the memory): recalled + the same increment
+    again = est.update(t=0.013, dt=DT, x=[-0.1], v=[1e-3], u=[0.0], ref=ZERO_REF)[0]
+    assert again == pytest.approx(2 * first) and row[3] == again
+    assert sum(1 for r in row if r) == 1
+    est.reset()
+    assert not any(est._memory[0]) and est.khat == [0.0]
+
+
+# -- state-periodic law: position-indexed table ---------------------------------------------
+
+def _state_law(**values):
+    values.setdefault('position_period', 1.0)
+    return make_estimator(_section(law='state_periodic', gain_P=100.0, cell_size=0.1,
+                                   **values))
+
+
+def test_state_law_reads_the_value_stored_on_the_previous_pass():
+    est = _state_law()
+    assert isinstance(est, StatePeriodicLaw) and len(est._table[0]) == 10
+    ref = ZERO_REF
+
+    def step(x, e_value):
+        # v = E - lambda x with xd = 0 -> E = e_value; s = sgn(v)
+        v = e_value - 10.0 * x
+        return est.update(t=0.0, dt=DT, x=[x], v=[v], u=[0.0], ref=ref)[0], v
+
+    # three samples inside cell 3 ([0.3, 0.4)): each uses the value at entry (0), not the
+    # value written a sample ago
+    outs = []
+    for x in (0.31, 0.33, 0.35):
+        k, v = step(x, 0.02)
+        assert v < 0.0
+        outs.append(k)
+    assert outs == pytest.approx([2.0] * 3)  # -P s E = -100 (-1) 0.02 = 2 each
+    # leave to cell 4, come back: the entry snapshot is the last value written (2)
+    step(0.45, 0.02)
+    k, _ = step(0.32, 0.01)
+    assert k == pytest.approx(2.0 + 1.0)
+    # x + period maps to the same cell
+    k, _ = step(1.32, 0.01)
+    assert k == pytest.approx(2.0 + 1.0)  # same cell, same snapshot
+    assert est._index(0.32) == est._index(1.32) == est._index(-0.68) == 3
+
+
+def test_state_law_plain_table_clamps_at_the_ends():
+    est = _state_law(position_period=0.0, position_min=-1.0, position_max=1.0)
+    assert len(est._table[0]) == 20
+    assert est._index(-5.0) == 0 and est._index(5.0) == 19 and est._index(0.05) == 10
+    with pytest.raises(ValueError, match='position_max'):
+        _state_law(position_period=0.0, position_min=1.0, position_max=0.0)
+
+
+# -- baselines ------------------------------------------------------------------------------
+
+def test_gradient_law_integrates_minus_gamma_s_e():
+    est = make_estimator(_section(law='gradient', gradient_gain=50.0, khat_initial=[10.0]))
+    assert isinstance(est, GradientLaw)
+    x, v = -0.2, 0.5
+    err = sliding_error(x, v, 0.0, 0.0, 10.0)
+    assert err == pytest.approx(-1.5)
+    k = est.update(t=0.0, dt=DT, x=[x], v=[v], u=[0.0], ref=ZERO_REF)[0]
+    assert k == pytest.approx(10.0 + 50.0 * 1.5 * DT, rel=1e-14)
+    assert est.update(t=0.0, dt=0.0, x=[x], v=[v], u=[0.0], ref=ZERO_REF)[0] == k
+
+
+def test_fixed_estimate_and_factory():
+    est = make_estimator(_section(law='fixed', khat_initial=[42.0]))
+    assert isinstance(est, FixedEstimate)
+    for n in range(10):
+        assert _feed(est, n * DT, 0.1 * n, 1.0, 99.0) == [42.0]
+    assert set(est_mod.LAWS) == {'lyapunov', 'periodic', 'state_periodic', 'gradient',
+                                 'fixed'}
+    assert isinstance(make_estimator(_section(law='periodic')), PeriodicAdaptiveLaw)
+    assert isinstance(make_estimator(_section()), LyapunovEstimator)
+    assert make_estimator(_section(law='periodic')).needs_reference
+    assert not make_estimator(_section()).needs_reference

@@ -1,0 +1,113 @@
+"""metrics.json (DESIGN.md): keys, null rules and definitions on synthetic traces."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from adaptive_friction_ros.core.metrics import (
+    compute_metrics, rms, settling_time, steady_state_error)
+from adaptive_friction_ros.core.trace import FIELDS, Trace
+import numpy as np
+import pytest
+
+KEYS = {'scenario', 'source', 'mode', 'duration_s', 'dt_s', 'joints', 'rms_error',
+        'rms_error_second_half', 'max_abs_error_last_period', 'steady_state_error',
+        'khat_final', 'kc_final', 'khat_settling_time_s', 'effort_rms', 'reversals_per_s'}
+PER_JOINT = KEYS - {'scenario', 'source', 'mode', 'duration_s', 'dt_s', 'joints'}
+
+
+def _trace(t, *, x, xd, khat, kc, u=None, v=None, shape='square', period=2.0):
+    n = x.shape[1]
+    zeros = np.zeros_like(x)
+    arrays = {'x': x, 'v': zeros if v is None else v, 'xd': xd, 'vd': zeros, 'ad': zeros,
+              'khat': khat, 'kc': kc, 'u': zeros if u is None else u}
+    assert set(arrays) == set(FIELDS)
+    ref = {'shape': [shape] * n, 'period': [period] * n, 'amplitude': [1.0] * n,
+           'offset': [0.0] * n}
+    return Trace(scenario='synthetic', joints=[f'j{i}' for i in range(n)], dt=float(t[1] - t[0]),
+                 t=t, meta={'reference': ref}, **arrays)
+
+
+def test_settling_time_definition():
+    t = np.arange(0.0, 1.0, 0.01)
+    kc = np.full_like(t, 50.0)
+    khat = np.zeros_like(t)
+    khat[t >= 0.2] = 49.0          # inside the 5 % band (47.5 .. 52.5) ...
+    khat[(t >= 0.5) & (t < 0.6)] = 47.0   # ... leaves it once ...
+    assert settling_time(t, khat, kc) == pytest.approx(0.6)   # ... and stays in from 0.6
+    assert settling_time(t, np.full_like(t, 50.0), kc) == 0.0  # in the band from the start
+    khat[-1] = 40.0
+    assert settling_time(t, khat, kc) is None                  # not settled at the end
+    assert settling_time(t, np.full_like(t, 52.5), kc) == 0.0  # the band is inclusive
+
+
+def test_steady_state_error_uses_the_last_10_percent_of_each_half_period():
+    dt = 0.001
+    t = np.arange(0, 4000) * dt                 # 4 s, half period 1 s
+    err = np.ones_like(t)                      # large error while moving ...
+    phase = np.mod(t + 1e-12, 1.0)
+    err[phase >= 0.9] = 0.25                   # ... 0.25 over the last 10 % of each half
+    assert steady_state_error(t, err, 1.0, dt) == pytest.approx(0.25)
+    # every half period counts, the last one too (samples 3.000 .. 3.999 cover [3, 4))
+    err[(phase >= 0.9) & (t >= 3.0)] = 0.65
+    assert steady_state_error(t, err, 1.0, dt) == pytest.approx((3 * 0.25 + 0.65) / 4)
+    # a cut-off last half period ([3, 3.5)) does not count
+    cut = t < 3.5
+    assert steady_state_error(t[cut], err[cut], 1.0, dt) == pytest.approx(0.25)
+    assert steady_state_error(t, err, 0.0, dt) is None
+
+
+def test_metrics_keys_values_and_null_rules():
+    dt = 0.001
+    t = np.arange(0, 4000) * dt
+    xd = np.where(np.mod(t, 2.0) < 1.0, 1.0, -1.0)[:, None].repeat(2, axis=1)
+    e = np.stack([0.1 * np.ones_like(t), 0.02 * np.sin(2 * np.pi * t)], axis=1)
+    x = xd + e
+    khat = np.stack([np.where(t >= 1.5, 50.0, 0.0), np.zeros_like(t)], axis=1)
+    kc = np.array([[50.0, 100.0]]).repeat(t.size, axis=0)
+    u = np.stack([np.full_like(t, 3.0), np.full_like(t, -4.0)], axis=1)
+    v = np.stack([np.sin(2 * np.pi * 5.0 * t + 0.1), np.ones_like(t)], axis=1)
+    tr = _trace(t, x=x, xd=xd, khat=khat, kc=kc, u=u, v=v)
+    m = compute_metrics(tr, source='offline', mode='offline')
+    assert set(m) == KEYS
+    assert m['scenario'] == 'synthetic' and m['source'] == 'offline' and m['mode'] == 'offline'
+    assert m['duration_s'] == pytest.approx(4.0) and m['dt_s'] == dt
+    assert m['joints'] == ['j0', 'j1']
+    for key in PER_JOINT:
+        assert len(m[key]) == 2, key
+    assert m['rms_error'] == [pytest.approx(0.1), pytest.approx(0.02 / math.sqrt(2), rel=1e-9)]
+    assert m['rms_error_second_half'][0] == pytest.approx(0.1)
+    assert m['max_abs_error_last_period'] == [pytest.approx(0.1), pytest.approx(0.02, rel=1e-6)]
+    assert m['steady_state_error'][0] == pytest.approx(0.1)
+    assert m['khat_final'] == [50.0, 0.0] and m['kc_final'] == [50.0, 100.0]
+    assert m['khat_settling_time_s'] == [pytest.approx(1.5), None]
+    assert m['effort_rms'] == [pytest.approx(3.0), pytest.approx(4.0)]
+    # 5 Hz sine: 10 sign changes per second; constant sign: none
+    assert m['reversals_per_s'] == [pytest.approx(10.0), 0.0]
+    assert 'timing' not in m
+    json.dumps(m, allow_nan=False)   # strict JSON
+    timed = compute_metrics(tr, source='launcher', mode='realtime',
+                            timing={'control_rate_hz': 999.0})
+    assert timed['timing'] == {'control_rate_hz': 999.0} and timed['mode'] == 'realtime'
+
+
+def test_steady_state_error_is_null_without_a_square_wave():
+    t = np.arange(0, 2000) * 0.001
+    x = np.sin(np.pi * t)[:, None]
+    tr = _trace(t, x=x, xd=np.zeros_like(x), khat=np.zeros_like(x),
+                kc=np.full_like(x, 5.0), shape='sine')
+    m = compute_metrics(tr, source='bag', mode='lockstep')
+    assert m['steady_state_error'] == [None]
+    assert m['khat_settling_time_s'] == [None]
+
+
+def test_non_finite_values_become_null():
+    t = np.arange(0, 100) * 0.01
+    x = np.zeros((100, 1))
+    khat = np.zeros((100, 1))
+    khat[-1, 0] = np.nan
+    tr = _trace(t, x=x, xd=x, khat=khat, kc=np.full_like(x, 5.0))
+    m = compute_metrics(tr, source='offline', mode='offline')
+    assert m['khat_final'] == [None]
+    assert rms(np.array([])) != rms(np.array([]))  # nan for an empty window

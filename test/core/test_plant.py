@@ -1,0 +1,163 @@
+"""Plant models: exact stiction, breakaway and zero crossings inside a step (EQUATIONS.md 1)."""
+
+from __future__ import annotations
+
+import math
+import random
+
+from adaptive_friction_ros.core.params import validate_section
+import pytest
+from sim_plant.friction import FrictionModel
+from sim_plant.models import make_plant
+
+DT_NS = 1_000_000
+DT = 1e-3
+
+# closed form (plain Coulomb) and the general midpoint path with the same constant level
+# (a time-periodic law with zero amplitudes is not "plain Coulomb", so it is substepped)
+PATHS = {
+    'closed_form': {},
+    'substeps': {'friction_law': 'time_periodic', 'kc_time_amplitudes': [0.0, 0.0]},
+}
+
+
+def _plant(kc=50.0, mass=1.0, **extra):
+    values = {'joints': ['j'], 'kc': [kc], 'mass': mass}
+    values.update(extra)
+    return make_plant(validate_section('plant', values))
+
+
+@pytest.mark.parametrize('path', sorted(PATHS))
+def test_at_rest_within_kc_stays_exactly_at_rest(path):
+    plant = _plant(**PATHS[path])
+    assert plant._closed_form == (path == 'closed_form')
+    rng = random.Random(1)
+    efforts = [50.0, -50.0, 0.0] + [rng.uniform(-50.0, 50.0) for _ in range(3000)]
+    for u in efforts:
+        plant.step([u], DT_NS)
+        assert plant.x == [0.0] and plant.v == [0.0]  # bit-identical, every step
+    assert plant.t_ns == len(efforts) * DT_NS
+
+
+def test_stribeck_static_level_holds_above_kc():
+    """With a Stribeck excess fs the mass holds up to kc + fs, then breaks away."""
+    plant = _plant(stribeck_excess=[10.0])
+    for _ in range(500):
+        plant.step([59.999], DT_NS)
+    assert plant.x == [0.0] and plant.v == [0.0]
+    plant.step([60.5], DT_NS)
+    assert plant.v[0] > 0.0 and plant.x[0] > 0.0
+
+
+def test_arm_at_rest_holds_gravity_within_kc():
+    """Two-link arm at th = 0: gravity torques 68.7 / 9.8 N m are below kc = 500 / 100."""
+    plant = make_plant(validate_section('plant', {
+        'joints': ['a', 'b'], 'model': 'two_link', 'kc': [500.0, 100.0]}))
+    for _ in range(1000):
+        plant.step([0.0, 0.0], DT_NS)
+    assert plant.x == [0.0, 0.0] and plant.v == [0.0, 0.0]
+    plant.step([600.0, 0.0], DT_NS)  # joint 1 breaks away, joint 2 is dragged or held
+    assert plant.v[0] > 0.0
+
+
+@pytest.mark.parametrize('path', sorted(PATHS))
+@pytest.mark.parametrize('u', [50.5, 80.0, -50.5, -123.0])
+@pytest.mark.parametrize('mass', [1.0, 2.5])
+def test_breakaway_has_the_closed_form_motion(path, u, mass):
+    """From rest with |u| > kc: a = (u - kc sgn u) / m, x = a t^2 / 2, v = a t."""
+    kc = 50.0
+    plant = _plant(kc=kc, mass=mass, **PATHS[path])
+    a = (u - math.copysign(kc, u)) / mass
+    for k in range(1, 201):
+        plant.step([u], DT_NS)
+        t = k * DT
+        assert math.copysign(1.0, plant.v[0]) == math.copysign(1.0, u)
+        assert plant.v[0] == pytest.approx(a * t, rel=1e-12)
+        assert plant.x[0] == pytest.approx(0.5 * a * t * t, rel=1e-12)
+
+
+def _moving(path, v0, kc=50.0, mass=1.0):
+    plant = _plant(kc=kc, mass=mass, initial_velocity=[v0], initial_position=[0.25],
+                   **PATHS[path])
+    assert plant.v == [v0]
+    return plant
+
+
+@pytest.mark.parametrize('path', sorted(PATHS))
+@pytest.mark.parametrize('v0,u', [(0.02, 10.0), (0.03, -50.0), (-0.015, 0.0), (-0.04, 49.0)])
+def test_zero_crossing_stops_exactly_and_sticks(path, v0, u):
+    """A decelerating mass stops at the crossing inside the step and sticks (|u| <= kc)."""
+    kc, mass = 50.0, 1.0
+    plant = _moving(path, v0, kc, mass)
+    a = (u - math.copysign(kc, v0)) / mass
+    t_stop = -v0 / a
+    assert 0.0 < t_stop < 0.1
+    steps_to_stop = math.ceil(t_stop / DT)
+    for _ in range(steps_to_stop - 1):
+        plant.step([u], DT_NS)
+        assert plant.v[0] != 0.0 and math.copysign(1.0, plant.v[0]) == math.copysign(1.0, v0)
+    plant.step([u], DT_NS)
+    assert plant.v == [0.0]  # exactly zero, not a chattering residue
+    x_stop = 0.25 - v0 * v0 / (2.0 * a)
+    assert plant.x[0] == pytest.approx(x_stop, rel=1e-12, abs=1e-15)
+    held = list(plant.x)
+    for _ in range(1000):
+        plant.step([u], DT_NS)
+        assert plant.x == held and plant.v == [0.0]
+
+
+@pytest.mark.parametrize('path', sorted(PATHS))
+def test_zero_crossing_then_breakaway_inside_the_same_step(path):
+    """|u| > kc against the motion: stop at t_stop, then slide back for dt - t_stop."""
+    kc, mass, v0, u = 50.0, 2.0, 0.0375, -90.0
+    plant = _moving(path, v0, kc, mass)
+    a1 = (u - kc) / mass            # decelerating while v > 0
+    a2 = (u + kc) / mass            # sliding back, v < 0
+    t_stop = -v0 / a1               # 0.54 ms: inside the first step
+    assert 0.0 < t_stop < DT
+    plant.step([u], DT_NS)
+    rest = DT - t_stop
+    x1 = 0.25 + v0 * t_stop + 0.5 * a1 * t_stop ** 2 + 0.5 * a2 * rest ** 2
+    assert plant.v[0] == pytest.approx(a2 * rest, rel=1e-12)
+    assert plant.v[0] < 0.0
+    assert plant.x[0] == pytest.approx(x1, rel=1e-12)
+
+
+def test_effort_limit_saturates_the_applied_effort():
+    plant = _plant(effort_limit=[60.0])
+    plant.step([100.0], DT_NS)
+    assert plant.u_applied == [60.0] and plant.saturated
+    assert plant.v[0] == pytest.approx(10.0 * DT, rel=1e-12)
+    plant.step([-20.0], DT_NS)
+    assert plant.u_applied == [-20.0] and not plant.saturated
+
+
+def test_viscous_term_slows_a_free_mass():
+    """Free mass (kc = 0), viscous b: v(t) = v0 exp(-b t / m) (midpoint substeps)."""
+    plant = _plant(kc=0.0, viscous=[3.0], initial_velocity=[1.0])
+    for _ in range(500):
+        plant.step([0.0], DT_NS)
+    assert plant.v[0] == pytest.approx(math.exp(-3.0 * 0.5), rel=1e-7)
+
+
+def test_friction_levels_of_the_paper():
+    f_t = FrictionModel(kc=[50.0], law='time_periodic')
+    assert f_t.level(0, 0.5, 0.0) == pytest.approx(55.0)
+    assert f_t.level(0, 4.5, 0.0) == pytest.approx(75.0)
+    assert f_t.level(0, 3.5, 0.0) == pytest.approx(45.0)
+    f_x = FrictionModel(kc=[50.0], law='position_periodic')
+    x = 0.1
+    want = 50 + 5 * math.sin(2 * math.pi * x) + 2 * math.sin(4 * math.pi * x) \
+        + math.sin(6 * math.pi * x)
+    assert f_x.level(0, 0.0, x) == pytest.approx(want, rel=1e-14)
+    assert f_x.level(0, 0.0, x + 3.0) == pytest.approx(want, rel=1e-12)
+    assert FrictionModel(kc=[50.0]).is_plain_coulomb
+    assert not FrictionModel(kc=[50.0], viscous=[1.0]).is_plain_coulomb
+    assert FrictionModel(kc=[7.0], stribeck_excess=[2.0]).static_level(0, 0.0, 0.0) == 9.0
+
+
+def test_time_varying_kc_is_reported_at_the_step_time():
+    plant = _plant(friction_law='time_periodic')
+    for _ in range(500):
+        plant.step([0.0], DT_NS)
+    assert plant.true_kc()[0] == pytest.approx(50.0 + 5.0 * math.sin(math.pi * 0.5))
