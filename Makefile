@@ -44,7 +44,7 @@ DEMO_CMD ?= launcher --scenario fig3e --mode realtime --out out/demo
 IN_INSTALL = source install/setup.bash && export PATH="$(LIBEXEC):$$PATH" \
 	AFR_INSTALL_PREFIX="$(PREFIX)" &&
 
-.PHONY: all venv build demo test lint bench reproduce readme-results clean distclean
+.PHONY: all venv build demo test lint bench reproduce readme-results docs-figures clean distclean
 
 all: build
 
@@ -87,6 +87,20 @@ readme-results: build
 
 bench: build
 	$(IN_INSTALL) $(VPY) bench/run_all.py --out out/bench/results.json
+
+# The README's figures (docs/figures/*.png): a 5 s lockstep run of fig3a recorded with the
+# recorder (launcher --record), then `analyze` on the bag.  The domain id is locked the way
+# the tests lock theirs (ROS_DOMAIN_ID=N make docs-figures picks another).
+docs-figures: build
+	rm -rf out/docs-figures && mkdir -p out/docs-figures docs/figures /tmp/afr-domain-locks
+	$(IN_INSTALL) export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-61} \
+		ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST && \
+		flock -w 300 /tmp/afr-domain-locks/$$ROS_DOMAIN_ID.lock \
+		launcher --scenario fig3a --mode lockstep --duration 5 --no-plots \
+		--record out/docs-figures/bag --out out/docs-figures/launcher && \
+		analyze out/docs-figures/bag --out out/docs-figures/analysis --quiet
+	cp out/docs-figures/analysis/tracking.png docs/figures/fig3a_tracking.png
+	cp out/docs-figures/analysis/khat.png docs/figures/fig3a_khat.png
 
 clean:
 	rm -rf build install log out .pytest_cache

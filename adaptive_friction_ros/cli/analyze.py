@@ -1,0 +1,195 @@
+"""
+``analyze BAG [--out DIR] [--csv]``: metrics and figures of a recorded run.
+
+Reads a rosbag2 (mcap) bag written by the recorder (or ``ros2 bag record``), rebuilds the
+per-step trace (joints matched by name), writes ``DIR/metrics.json`` (source "bag"), the
+PNG figures and, with ``--csv``, ``DIR/trace.csv`` (one row per step: ``t`` in s, then
+``x, v, xd, khat, kc, u`` of each joint).  Progress goes to stderr; bad input gives a
+one-line error and exit status 2.  Also runs as ``python -m adaptive_friction_ros.cli.analyze``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+import sys
+import time
+from typing import Any, Sequence
+import warnings
+
+import numpy as np
+
+CSV_FIELDS = ('x', 'v', 'xd', 'khat', 'kc', 'u')
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog='analyze', description='Metrics (metrics.json) and figures of a recorded bag.')
+    p.add_argument('bag', help='bag directory (metadata.yaml + .mcap) or an .mcap file')
+    p.add_argument('--out', metavar='DIR', default=None,
+                   help='output directory (default: BAG_analysis beside the bag)')
+    p.add_argument('--csv', action='store_true',
+                   help='also write DIR/trace.csv with the aligned per-step traces')
+    p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    p.add_argument('--quiet', '-q', action='store_true', help='no progress on stderr')
+    return p
+
+
+class _Progress:
+    """Percentage on stderr: in place on a terminal, every 25 % otherwise."""
+
+    def __init__(self, label: str, enabled: bool) -> None:
+        self.label = label
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self.last = -1
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled:
+            return
+        pct = int(100 * min(max(fraction, 0.0), 1.0))
+        step = 1 if self.tty else 25
+        if self.last >= 0 and pct // step == self.last // step:
+            return
+        self.last = pct
+        end = '\r' if self.tty and pct < 100 else '\n'
+        print(f'{self.label}: {pct:3d}%', end=end, file=sys.stderr, flush=True)
+
+
+def write_csv(trace: Any, path: Path) -> Path:
+    """Write the aligned per-step trace as CSV (t, then x v xd khat kc u per joint)."""
+    cols = [np.asarray(trace.t, dtype=float)[:, None]]
+    header = ['t']
+    for j, name in enumerate(trace.joints):
+        for f in CSV_FIELDS:
+            cols.append(np.asarray(getattr(trace, f), dtype=float)[:, j:j + 1])
+            header.append(f'{f}_{name}')
+    data = np.hstack(cols)
+    np.savetxt(path, data, delimiter=',', header=','.join(header), comments='', fmt='%.17g')
+    return path
+
+
+def bag_timing(bag: str | Path) -> dict[str, Any] | None:
+    """
+    Return the timing of a realtime bag from the recorder's log times (or None).
+
+    ``control_rate_hz`` and ``period_jitter_p99_us`` come from the /effort_commands log
+    times within the span of the states, ``latency_*`` from the log time of each state to
+    the first command logged after it (so they include the recorder's own delivery
+    delay); ``overruns`` counts command periods longer than 1.5 times the median.
+    """
+    from adaptive_friction_ros.bag import read_raw
+    raw = read_raw(bag, topics=['/effort_commands', '/joint_states'])
+    cmd = np.array([m.log_time for m in raw.messages if m.topic == '/effort_commands'],
+                   dtype=np.int64)
+    st = np.array([m.log_time for m in raw.messages if m.topic == '/joint_states'],
+                  dtype=np.int64)
+    if st.size >= 2:        # the run is the span of the states (commands outlive the plant)
+        cmd = cmd[(cmd >= st[0]) & (cmd <= st[-1])]
+    if cmd.size < 3 or st.size < 2:
+        return None
+    periods = np.diff(cmd).astype(float)
+    nominal = float(np.median(periods))
+    if nominal <= 0:
+        return None
+    idx = np.searchsorted(cmd, st, side='left')
+    ok = idx < cmd.size
+    lat = (cmd[idx[ok]] - st[ok]).astype(float) / 1e3
+    return {
+        'control_rate_hz': float(1e9 * (cmd.size - 1) / (cmd[-1] - cmd[0])),
+        'period_jitter_p99_us': float(np.percentile(np.abs(periods - nominal), 99) / 1e3),
+        'latency_p50_us': float(np.percentile(lat, 50)) if lat.size else None,
+        'latency_p99_us': float(np.percentile(lat, 99)) if lat.size else None,
+        'overruns': int(np.count_nonzero(periods > 1.5 * nominal)),
+        'source': 'bag log times',
+    }
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f'not JSON serialisable: {type(value).__name__}')
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def analyze(bag: str | Path, out: str | Path, *, csv: bool = False, plots: bool = True,
+            progress: Any = None) -> dict[str, Any]:
+    """Analyse one bag into ``out``; return a summary (metrics, info, files written)."""
+    from adaptive_friction_ros.bag import read_trace
+    from adaptive_friction_ros.core.metrics import compute_metrics
+    trace, info = read_trace(bag, progress=progress)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    mode = info['mode']
+    timing = bag_timing(bag) if mode == 'realtime' else None
+    metrics = compute_metrics(trace, source='bag', mode=mode, timing=timing)
+    files = [out / 'metrics.json']
+    (out / 'metrics.json').write_text(
+        json.dumps(_clean(metrics), indent=2, default=_json_default) + '\n')
+    if csv:
+        files.append(write_csv(trace, out / 'trace.csv'))
+    if plots:
+        from adaptive_friction_ros.plots import write_figures
+        title = f'{trace.scenario} (recorded bag, {mode})'
+        files.extend(write_figures(trace, out, title=title))
+    return {'metrics': metrics, 'info': info, 'files': files, 'trace': trace}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``analyze`` executable; returns the exit status."""
+    args = _parser().parse_args(argv)
+    from adaptive_friction_ros.bag import BagError, BagWarning
+    bag = Path(args.bag)
+    out = Path(args.out) if args.out else bag.parent / f'{bag.name.removesuffix(".mcap")}' \
+        '_analysis'
+    t0 = time.perf_counter()
+    progress = _Progress(f'reading {bag.name}', not args.quiet)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter('always', BagWarning)
+            result = analyze(bag, out, csv=args.csv, plots=not args.no_plots,
+                             progress=progress)
+    except BagError as exc:
+        print(f'analyze: error: {exc}', file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as exc:
+        print(f'analyze: error: {bag}: {" ".join(str(exc).split())}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('analyze: interrupted', file=sys.stderr)
+        return 130
+    for w in caught:
+        if issubclass(w.category, BagWarning):
+            print(f'analyze: warning: {w.message}', file=sys.stderr)
+    info, m = result['info'], result['metrics']
+    for note in info['warnings']:
+        if not info['truncated'] and not args.quiet:
+            print(f'analyze: note: {note}', file=sys.stderr)
+    print(f'{m["scenario"]}: {info["rows"]} steps, mode {m["mode"]}, '
+          f'{time.perf_counter() - t0:.2f} s')
+    for j, name in enumerate(m['joints']):
+        print(f'  {name}: rms_error {_fmt(m["rms_error"][j])}  khat_final '
+              f'{_fmt(m["khat_final"][j])}  kc_final {_fmt(m["kc_final"][j])}  '
+              f'settling {_fmt(m["khat_settling_time_s"][j])} s')
+    for f in result['files']:
+        print(f'wrote {f}')
+    return 0
+
+
+def _fmt(value: Any) -> str:
+    return 'n/a' if value is None else f'{value:.6g}'
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
