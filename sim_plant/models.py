@@ -17,6 +17,7 @@ midpoint (RK2) substeps per step, each restarted at a located zero crossing.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import ArmDynamics, make_dynamics, MassDynamics
@@ -50,6 +51,8 @@ class Plant:
         self.substeps = int(substeps)
         self._x0, self._v0 = [float(a) for a in x0], [float(b) for b in v0]
         self._closed_form = isinstance(dynamics, MassDynamics) and friction.is_plain_coulomb
+        self._arm = ((dynamics.m1, dynamics.m2, dynamics.l1, dynamics.l2, dynamics.g)
+                     if isinstance(dynamics, ArmDynamics) else None)
         self.reset()
 
     def reset(self) -> None:
@@ -112,6 +115,8 @@ class Plant:
                        modes: Sequence[float], levels: Sequence[float]) -> list[float]:
         """Accelerations with stuck joints (mode 0) held: M_mm a_m = (tau - b - F)_m."""
         fr = self.friction
+        if self._arm is not None:
+            return self._arm_accelerations(th, w, tau, modes, levels)
         bias = self.dynamics.bias(th, w)
         rhs = [tau[i] - bias[i] - (fr.kinetic(i, modes[i], w[i], levels[i]) if modes[i] else 0.0)
                for i in range(self.n)]
@@ -126,6 +131,33 @@ class Plant:
             return [rhs[0] / m11, 0.0]
         if modes[1]:
             return [0.0, rhs[1] / m22]
+        return [0.0, 0.0]
+
+    def _arm_accelerations(self, th: Sequence[float], w: Sequence[float],
+                           tau: Sequence[float], modes: Sequence[float],
+                           levels: Sequence[float]) -> list[float]:
+        """Two-link :meth:`_accelerations` with M, V + G inlined (same arithmetic, ~2x faster)."""
+        m1, m2, l1, l2, g = self._arm
+        w0, w1 = w[0], w[1]
+        mode0, mode1 = modes[0], modes[1]
+        h = m2 * l1 * l2 * math.sin(th[1])
+        g2 = m2 * l2 * g * math.cos(th[0] + th[1])
+        b0 = -h * w1 * w1 - 2.0 * h * w0 * w1 + g2 + (m1 + m2) * l1 * g * math.cos(th[0])
+        b1 = h * w0 * w0 + g2
+        fr = self.friction
+        r0 = tau[0] - b0 - (fr.kinetic(0, mode0, w0, levels[0]) if mode0 else 0.0)
+        r1 = tau[1] - b1 - (fr.kinetic(1, mode1, w1, levels[1]) if mode1 else 0.0)
+        c2 = math.cos(th[1])
+        m22 = l2 * l2 * m2
+        m12 = m22 + l1 * l2 * m2 * c2
+        m11 = m22 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2)
+        if mode0 and mode1:
+            det = m11 * m22 - m12 * m12
+            return [(m22 * r0 - m12 * r1) / det, (m11 * r1 - m12 * r0) / det]
+        if mode0:
+            return [r0 / m11, 0.0]
+        if mode1:
+            return [0.0, r1 / m22]
         return [0.0, 0.0]
 
     def _modes(self, th: Sequence[float], w: Sequence[float], tau: Sequence[float],
