@@ -1,0 +1,90 @@
+"""
+The launcher stops every node it started, whatever ends the run.
+
+Three endings: the normal end of a run, SIGINT (Ctrl-C) to the launcher mid-run, and a
+child node killed with SIGKILL mid-run (the launcher then exits non-zero naming the node).
+Every process started carries the process guard's tag, so leftovers are found in /proc.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import signal
+
+from afr_testing import tagged_pids, wait_for
+import pytest
+
+CHILDREN = ('plant', 'reference', 'estimator', 'controller')
+
+
+def _children(tag: str) -> dict[str, int]:
+    """Return node name -> pid of the tagged processes running an installed node."""
+    found = {}
+    for pid in tagged_pids(tag):
+        try:
+            argv = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        for arg in argv[:2]:
+            name = os.path.basename(arg.decode(errors='replace'))
+            if name in CHILDREN:
+                found[name] = pid
+    return found
+
+
+def _start_realtime(launcher, tmp_path, *extra: str):
+    proc = launcher.start('--scenario', 'fig3a', '--mode', 'realtime', '--duration', '60',
+                          '--out', tmp_path / 'out', '--no-plots', *extra)
+
+    def running() -> bool:
+        assert proc.poll() is None, launcher.guard.output(proc)
+        return '[launcher] running' in launcher.guard.output(proc)
+    assert wait_for(running, timeout_s=90.0, interval_s=0.1), launcher.guard.output(proc)
+    children = _children(launcher.guard.tag)
+    assert set(children) == set(CHILDREN), children
+    return proc, children
+
+
+def _assert_nothing_left(launcher, proc) -> None:
+    assert 'did not stop in time' not in launcher.guard.output(proc), \
+        launcher.guard.output(proc)
+    left = [p for p in tagged_pids(launcher.guard.tag) if p != proc.pid]
+    assert not left, f'processes left after the launcher ended: {left}'
+
+
+@pytest.mark.ros
+def test_normal_end_leaves_nothing(launcher, tmp_path):
+    code, output = launcher.run('--scenario', 'fig3e', '--mode', 'lockstep', '--duration',
+                                '0.5', '--out', tmp_path / 'out', '--no-plots')
+    assert code == 0, output
+    _assert_nothing_left(launcher, launcher.guard.procs[-1])
+    logs = tmp_path / 'out' / 'logs'
+    assert sorted(p.stem for p in logs.glob('*.log')) == sorted(CHILDREN)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_sigint_mid_run_stops_every_node(launcher, tmp_path):
+    proc, children = _start_realtime(launcher, tmp_path, '--rt-priority', '5')
+    if 'SCHED_FIFO priority 5 refused' not in launcher.guard.output(proc):
+        for name, pid in children.items():
+            assert os.sched_getscheduler(pid) == os.SCHED_FIFO, name
+            assert os.sched_getparam(pid).sched_priority == 5, name
+    proc.send_signal(signal.SIGINT)
+    code, output = launcher.finish(proc, timeout_s=60.0)
+    assert code == 130, output
+    assert 'interrupted' in output
+    _assert_nothing_left(launcher, proc)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_killed_child_ends_the_run(launcher, tmp_path):
+    proc, children = _start_realtime(launcher, tmp_path)
+    os.kill(children['estimator'], signal.SIGKILL)
+    code, output = launcher.finish(proc, timeout_s=60.0)
+    assert code == 1, output
+    assert "node 'estimator' died" in output, output
+    assert 'exit code -9' in output, output
+    _assert_nothing_left(launcher, proc)

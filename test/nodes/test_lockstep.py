@@ -1,0 +1,66 @@
+"""
+Lockstep ROS runs reproduce the offline simulator to rounding.
+
+``launcher --mode lockstep`` runs the installed nodes; its trace must equal
+``simulate(load_scenario(name, duration=...))`` on every column (same core objects, same
+order of operations, one message per topic and step).
+"""
+
+from __future__ import annotations
+
+import json
+
+from adaptive_friction_ros.core.scenarios import load_scenario
+from adaptive_friction_ros.core.simulator import simulate
+from adaptive_friction_ros.core.trace import Trace
+import numpy as np
+import pytest
+
+TOLERANCE = 1e-9
+COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize('name, duration', [
+    ('fig3e', 3.0),   # single mass, exponential estimator, starts stuck
+    ('fig5', 1.0),    # two-link arm, coupled estimator, computed torque
+    ('fig6', 2.0),    # periodic adaptive law (needs /reference), kc(t)
+])
+def test_lockstep_equals_simulate(launcher, tmp_path, name, duration):
+    out = tmp_path / 'out'
+    code, output = launcher.run('--scenario', name, '--mode', 'lockstep', '--duration',
+                                duration, '--out', out, '--no-plots')
+    assert code == 0, output
+    assert 'lockstep speed' in output, output
+    got = Trace.load(out / 'trace.npz')
+    want = simulate(load_scenario(name, duration=duration))
+    assert got.n_steps == want.n_steps == int(round(duration * 1000))
+    assert got.joints == want.joints
+    for column in COLUMNS:
+        a, b = getattr(got, column), getattr(want, column)
+        assert a.shape == b.shape, column
+        diff = float(np.max(np.abs(a - b)))
+        assert diff <= TOLERANCE, f'{name}: {column} differs from simulate by {diff:g}'
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['source'] == 'launcher' and metrics['mode'] == 'lockstep'
+    assert metrics['scenario'] == name and 'timing' not in metrics
+    assert metrics['joints'] == want.joints
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_params_file_is_layered_over_the_scenario(launcher, tmp_path):
+    extra = tmp_path / 'gains.yaml'
+    extra.write_text('estimator:\n  ros__parameters:\n    k: [60.0]\n'
+                     'controller:\n  ros__parameters:\n    g1: [150.0]\n')
+    out = tmp_path / 'out'
+    code, output = launcher.run('--scenario', 'fig3e', '--mode', 'lockstep', '--duration',
+                                '0.5', '--params', extra, '--out', out, '--no-plots')
+    assert code == 0, output
+    got = Trace.load(out / 'trace.npz')
+    want = simulate(load_scenario('fig3e', duration=0.5, extra_files=[extra]))
+    base = simulate(load_scenario('fig3e', duration=0.5))
+    assert float(np.max(np.abs(got.khat - want.khat))) <= TOLERANCE
+    assert float(np.max(np.abs(got.u - want.u))) <= TOLERANCE
+    assert float(np.max(np.abs(got.khat - base.khat))) > 1.0, 'the params file had no effect'
