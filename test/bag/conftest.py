@@ -7,24 +7,9 @@ import math
 from pathlib import Path
 
 from adaptive_friction_ros.bag import BagWriter, DEFAULT_TOPICS, make_qos, typestore
-from afr_testing import DomainAllocator
 import pytest
 
 DT_NS = 1_000_000
-
-#: The bag tests' ROS domain ids start at 70 (each id is locked against every concurrent
-#: test, like the session-wide allocator of test/conftest.py).
-_allocator = DomainAllocator(base=70)
-
-
-@pytest.fixture
-def domain_id():
-    """Return a ROS domain id no other running test holds (released after the test)."""
-    value = _allocator.acquire()
-    try:
-        yield value
-    finally:
-        _allocator.release(value)
 
 
 def synth_messages(steps: int, joints=('joint1',), *, kc=50.0, clock=True,
