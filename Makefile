@@ -37,7 +37,7 @@ STAMP := $(VENV)/.afr-bootstrap-$(shell echo '$(PIP_PACKAGES)' | md5sum | cut -c
 PYTEST_ARGS ?=
 COLCON_ARGS ?=
 # The demo command, run with the install sourced and its executables on PATH.
-DEMO_CMD ?= launcher --scenario fig3e --mode realtime --out out/demo
+DEMO_CMD ?= launcher --scenario fig3e --mode realtime --params config/realtime.yaml --out out/demo
 
 # Run a command with the colcon install sourced (as `source install/setup.bash` does) and the
 # package's executables on PATH.
@@ -68,8 +68,10 @@ build: $(STAMP)
 		--build-base build --install-base install --packages-select $(PACKAGE) \
 		--event-handlers console_cohesion+ summary+ $(COLCON_ARGS)
 
+# The demo talks on this machine only unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise.
 demo: build
-	$(IN_INSTALL) $(DEMO_CMD)
+	$(IN_INSTALL) export ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} && \
+		$(DEMO_CMD)
 
 test: build
 	$(IN_INSTALL) $(VPY) -m pytest $(PYTEST_ARGS)

@@ -116,6 +116,10 @@ class LyapunovEstimator(Estimator):
       that frees a stuck mass); the estimate is held when that sign is 0;
     * a moving joint that reverses or comes to rest inside the step: the estimate is held.
 
+    With ``stuck_learning = raise_only`` a stuck step may only raise the estimate: sticking
+    proves kc >= |held effort| and nothing less, so a command that lags the state (realtime,
+    hardware) cannot drag khat down while the mass waits for it.
+
     ``sigma dt / m`` is capped at 1 (dead-beat), which only matters for g' unbounded at 0.
     """
 
@@ -127,6 +131,7 @@ class LyapunovEstimator(Estimator):
                                                    params['mu'][i]) for i in range(self.n)]
         self.dynamics = make_dynamics(params, self.n)
         self.coupled = bool(params['coupled'])
+        self.raise_only = params['stuck_learning'] == 'raise_only'
         self._scalar = isinstance(self.dynamics, MassDynamics)
 
     def reset(self) -> None:  # noqa: D102
@@ -173,6 +178,8 @@ class LyapunovEstimator(Estimator):
                 continue
             k0 = self.khat[i]
             k1 = k0 + sigma * ((s * u[i] - k0) * dt / m - (abs(v1[i]) - abs(v0[i])))
+            if k1 < k0 and self.raise_only and v0[i] == 0.0 and v1[i] == 0.0:
+                continue
             self.khat[i] = self._project(i, k1)
 
     def _update_coupled(self, dt: float, x0: Sequence[float], v0: Sequence[float],
@@ -194,15 +201,18 @@ class LyapunovEstimator(Estimator):
             if s == 0.0:
                 continue
             predicted = a0[i] - sum(minv[i][j] * fhat[j] for j in range(n))
-            new[i] = self._project(i, self.khat[i] + sigma * (
-                s * predicted * dt - (abs(v1[i]) - abs(v0[i]))))
+            k1 = self.khat[i] + sigma * (s * predicted * dt - (abs(v1[i]) - abs(v0[i])))
+            if k1 < self.khat[i] and self.raise_only and v0[i] == 0.0 and v1[i] == 0.0:
+                continue
+            new[i] = self._project(i, k1)
         self.khat = new
 
     @property
     def label(self) -> str:  # noqa: D102
         parts = [f'{g.name} k={g.k:g} mu={g.mu:g}' for g in self.shapes]
         form = '' if self._scalar else (' coupled' if self.coupled else ' per-joint')
-        return 'lyapunov' + form + ' ' + '; '.join(parts)
+        stuck = ', stuck: raise only' if self.raise_only else ''
+        return 'lyapunov' + form + ' ' + '; '.join(parts) + stuck
 
 
 class _SlidingLaw(Estimator):

@@ -148,6 +148,12 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('coupled', 'bool', True,
               "lyapunov, two_link: use the coupled form z' = D S (a0 - M^-1 S khat); false = "
               'naive per-joint scalar law (biased, for comparison).'),
+    ParamSpec('stuck_learning', 'str', 'both',
+              'lyapunov: the update while a joint is stuck, with the intent sign: both = '
+              'EQUATIONS.md (khat moves towards the held effort either way); raise_only = only '
+              'upwards (stuck says kc >= |held effort|, never less), which keeps khat from '
+              'dipping at reversals when the command lags the state (realtime, hardware).',
+              choices=('both', 'raise_only')),
     ParamSpec('khat_initial', 'float[]', [0.0], 'Initial (fixed: constant) estimate per joint.',
               0.0, 1e9, per_joint=True),
     ParamSpec('khat_max', 'float[]', [1e4], 'Projection bound: khat is kept in [0, khat_max].',

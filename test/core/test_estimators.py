@@ -135,6 +135,67 @@ def test_intent_sign_learns_while_stuck():
     assert _feed(est, 4 * DT, 0.0, 0.0, 0.0) == [k0]
 
 
+def test_raise_only_stuck_learning_never_lowers_the_estimate():
+    """Sticking proves kc >= |u|: raise_only learns upwards as `both` does, never down."""
+    both = _lyapunov(khat_initial=[30.0])
+    raise_only = _lyapunov(khat_initial=[30.0], stuck_learning='raise_only')
+    for est in (both, raise_only):
+        _feed(est, 0.0, 0.0, 0.0, 0.0)
+    k_both = k_raise = 30.0
+    for n, u in enumerate([10.0, -20.0, 45.0, -5.0, 60.0], start=1):
+        k_both = _feed(both, n * DT, 0.0, 0.0, u)[0]
+        before = k_raise
+        k_raise = _feed(raise_only, n * DT, 0.0, 0.0, u)[0]
+        if abs(u) > before:    # the same step as the law of EQUATIONS.md
+            assert k_raise == pytest.approx(before + 135.0 * (abs(u) - before) * DT,
+                                            rel=1e-15)
+        else:                  # |u| <= khat: no evidence against khat, hold
+            assert k_raise == before
+    assert k_both < k_raise    # `both` was pulled down while |u| < khat
+    # moving steps are unaffected (the recursion of EQUATIONS.md)
+    a = _lyapunov(khat_initial=[30.0])
+    b = _lyapunov(khat_initial=[30.0], stuck_learning='raise_only')
+    for est in (a, b):
+        _feed(est, 0.0, 0.0, 0.2, 0.0)
+    for n in range(1, 50):
+        assert _feed(a, n * DT, 0.0, 0.2 + 0.01 * n, 90.0) == \
+            _feed(b, n * DT, 0.0, 0.2 + 0.01 * n, 90.0)
+
+
+def _delayed_loop(stuck_learning, delay_steps, steps=6000):
+    """fig3e (kc = 500) with the command applied ``delay_steps`` steps late; return khat."""
+    from collections import deque
+
+    from adaptive_friction_ros.core.scenarios import load_scenario
+    from adaptive_friction_ros.core.simulator import build_closed_loop
+
+    loop = build_closed_loop(load_scenario(
+        'fig3e', [f'estimator.stuck_learning={stuck_learning}']))
+    plant, ref, est, ctl = loop.plant, loop.reference, loop.estimator, loop.controller
+    pending = deque([[0.0]] * delay_steps)
+    khats = []
+    for n in range(steps):
+        t = n * DT
+        r = ref.sample(t)
+        khat = est.update(t=t, dt=DT if n else 0.0, x=plant.x, v=plant.v,
+                          u=plant.u_applied, ref=r)
+        pending.append(ctl.compute(x=plant.x, v=plant.v, ref=r, khat=khat))
+        plant.step(pending.popleft(), DT_NS)
+        khats.append(khat[0])
+    return khats
+
+
+def test_a_lagging_command_drags_khat_down_at_reversals_unless_raise_only():
+    """One cycle of command lag (realtime): `both` dips ~10 % at each switch, raise_only not."""
+    both = _delayed_loop('both', 1)
+    raise_only = _delayed_loop('raise_only', 1)
+    after = slice(1000, None)   # after the first switch at t = 1 s
+    assert min(both[after]) < 0.95 * 500.0
+    assert min(raise_only[after]) > 0.999 * 500.0
+    # without lag the two are the same run (the paper's single-mass scenarios do not change)
+    assert _delayed_loop('both', 0, 3000) == _delayed_loop('raise_only', 0, 3000)
+
+
 def test_velocity_sign_holds_while_stuck():
     """The paper's literal sgn(0) = 0 never learns at rest (why Fig. 4c/e stay stuck)."""
     est = _lyapunov(khat_initial=[10.0], sign_mode='velocity')
