@@ -9,6 +9,8 @@ Runs the installed ``launcher`` (install prefix from ``$AFR_INSTALL_PREFIX``, el
   ``period_jitter_p99_us``, ``latency_p50_us``, ``latency_p99_us``, ``overruns`` (from
   metrics.json ``timing``), ``khat_settling_time_s`` (|khat - kc| <= 5 % kc for good),
   ``khat_final``, ``kc``;
+* the same with ``--params config/realtime.yaml`` (``stuck_learning: raise_only``), under
+  ``realtime_yaml``;
 * the same with ``--rt-priority 20`` (SCHED_FIFO nodes), under ``rt_priority_20``;
 * ``launcher --scenario fig3e --mode lockstep --duration 3``: ``lockstep_steps_per_s``.
 
@@ -81,6 +83,9 @@ def main(argv: list[str] | None = None) -> int:
             args = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration',
                     str(opts.duration))
             result.update(realtime_figures(run_launcher(env, Path(tmp) / 'rt', *args)[0]))
+            result['realtime_yaml'] = realtime_figures(run_launcher(
+                env, Path(tmp) / 'rt_yaml', *args, '--params',
+                str(REPO / 'config' / 'realtime.yaml'))[0])
             if opts.rt_priority:
                 result[f'rt_priority_{opts.rt_priority}'] = realtime_figures(run_launcher(
                     env, Path(tmp) / 'rt_fifo', *args, '--rt-priority',

@@ -107,7 +107,7 @@ class PlantNode(Node):
         self._last_tick_ns = now
         self._publish()
         if self.mode == 'realtime':
-            self.timer = self.create_timer(self.dt_ns / 1e9, self._on_timer)
+            self.timer = common.create_fixed_rate(self, self.dt_ns, self._on_timer)
 
     # -- stepping ----------------------------------------------------------------------------
     def _on_params(self, values: dict) -> None:

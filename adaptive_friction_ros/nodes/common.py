@@ -494,6 +494,66 @@ def log_sent(node: Node, sent: dict[str, int], *, ack_timeout_s: float = 1.0) ->
             f'{topic} {count}' for topic, count in sorted(sent.items())))
 
 
+class FixedRate:
+    """
+    A fixed-rate cycle run by :func:`run_node` on absolute deadlines (steady clock).
+
+    An rclpy timer drops every period it fires late by more than a period, so a busy machine
+    loses cycles and the rate sags.  Here the deadline advances by exactly one period per
+    cycle, as ros2_control's control loop does: a late cycle runs at once and the next one
+    on its own deadline; only after ``resync_periods`` missed periods is the schedule
+    restarted from now (each restart counts one overrun in ``resyncs``).
+    """
+
+    def __init__(self, period_ns: int, callback: Callable[[], None], *,
+                 resync_periods: int = 20) -> None:
+        self.period_ns = int(period_ns)
+        self.callback = callback
+        self.resync_ns = resync_periods * self.period_ns
+        self.next_ns = time.monotonic_ns() + self.period_ns
+        self.resyncs = 0
+        self.cancelled = False
+
+    def cancel(self) -> None:
+        """Stop calling the callback (as ``Timer.cancel``)."""
+        self.cancelled = True
+
+    def run_due(self, now_ns: int) -> bool:
+        """Run the cycle if its deadline has passed; return whether it ran."""
+        if self.cancelled or now_ns < self.next_ns:
+            return False
+        self.next_ns += self.period_ns
+        if now_ns - self.next_ns > self.resync_ns:
+            self.next_ns = now_ns + self.period_ns
+            self.resyncs += 1
+        self.callback()
+        return True
+
+
+def create_fixed_rate(node: Node, period_ns: int, callback: Callable[[], None]) -> FixedRate:
+    """Register a fixed-rate cycle of ``node`` (run by :func:`run_node`); return it."""
+    cycle = FixedRate(period_ns, callback)
+    node.__dict__.setdefault('fixed_rates', []).append(cycle)
+    return cycle
+
+
+def _spin(executor, node: Node, stop: list) -> None:
+    """Spin until stopped, running the node's fixed-rate cycles on their deadlines."""
+    while rclpy.ok() and not stop and not getattr(node, 'done', False):
+        cycles = [c for c in getattr(node, 'fixed_rates', ()) if not c.cancelled]
+        if not cycles:
+            executor.spin_once(timeout_sec=0.1)
+            continue
+        now = time.monotonic_ns()
+        ran = False
+        for cycle in cycles:  # every due cycle runs, not just the first
+            ran = cycle.run_due(now) or ran
+        if ran:
+            continue
+        wait_ns = min(c.next_ns for c in cycles) - now
+        executor.spin_once(timeout_sec=max(wait_ns, 0) / 1e9)
+
+
 def run_node(node_cls: Callable[..., Node], args: list[str] | None = None,
              **kwargs: Any) -> int:
     """
@@ -521,8 +581,7 @@ def run_node(node_cls: Callable[..., Node], args: list[str] | None = None,
         sent = count_sent(node)
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok() and not stop and not getattr(node, 'done', False):
-            executor.spin_once(timeout_sec=0.1)
+        _spin(executor, node, stop)
         code = int(getattr(node, 'exit_code', 0))
     except core_params.ParameterError as exc:
         print(f'error: invalid parameter {exc}', flush=True)

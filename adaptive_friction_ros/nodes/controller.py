@@ -65,7 +65,8 @@ class ControllerNode(Node):
         self.diag = common.DiagnosticsReporter(
             self, nominal_rate_hz=values['rate_hz'] if realtime else None, extra=self._extra)
         if realtime:
-            self.timer = self.create_timer(period_ns(values['rate_hz']) / 1e9, self._on_timer)
+            self.timer = common.create_fixed_rate(self, period_ns(values['rate_hz']),
+                                                  self._on_timer)
         self.get_logger().info(f'controller {self.controller.label} joints={values["joints"]}')
 
     # -- parameters and services --------------------------------------------------------

@@ -42,7 +42,8 @@ class ReferenceNode(Node):
         else:
             self._state_sub = self.create_subscription(
                 JointState, 'joint_states', self._on_first_state, common.latest_qos())
-            self.timer = self.create_timer(period_ns(values['rate_hz']) / 1e9, self._on_timer)
+            self.timer = common.create_fixed_rate(self, period_ns(values['rate_hz']),
+                                                  self._on_timer)
 
     def _on_params(self, values: dict) -> None:
         self.reference = make_reference(values)

@@ -1,0 +1,44 @@
+"""FixedRate: deadline scheduling of the nodes' fixed-rate cycles (no lost periods)."""
+
+from __future__ import annotations
+
+from adaptive_friction_ros.nodes.common import FixedRate
+
+PERIOD = 1_000_000
+
+
+def _cycle(**kwargs):
+    calls = []
+    cycle = FixedRate(PERIOD, lambda: calls.append(1), **kwargs)
+    cycle.next_ns = 10 * PERIOD
+    return cycle, calls
+
+
+def test_runs_only_when_due_and_advances_by_one_period():
+    cycle, calls = _cycle()
+    assert not cycle.run_due(10 * PERIOD - 1)
+    assert cycle.run_due(10 * PERIOD)
+    assert cycle.next_ns == 11 * PERIOD and len(calls) == 1
+
+
+def test_a_late_cycle_keeps_the_schedule_so_no_period_is_lost():
+    cycle, calls = _cycle()
+    now = 13 * PERIOD + PERIOD // 2           # 3.5 periods late
+    while cycle.run_due(now):                 # catches up: 10, 11, 12, 13
+        pass
+    assert len(calls) == 4 and cycle.next_ns == 14 * PERIOD
+    assert cycle.resyncs == 0
+
+
+def test_a_long_stall_restarts_the_schedule_from_now():
+    cycle, calls = _cycle(resync_periods=5)
+    now = 100 * PERIOD
+    assert cycle.run_due(now)
+    assert cycle.next_ns == now + PERIOD and cycle.resyncs == 1
+    assert not cycle.run_due(now + PERIOD - 1)
+
+
+def test_cancel_stops_the_cycle():
+    cycle, calls = _cycle()
+    cycle.cancel()
+    assert not cycle.run_due(50 * PERIOD) and not calls
