@@ -251,22 +251,35 @@ class PeriodicAdaptiveLaw(_SlidingLaw):
         super().reset()
         self._memory = [[0.0] * len(self._memory[0]) for _ in range(self.n)]
         self._previous_old = [0.0] * self.n
+        self._old = [0.0] * self.n
+        self._idx: int | None = None
 
     def update(self, *, t, dt, x, v, u, ref):  # noqa: D102
         err = self._errors(x, v, ref)
         size = len(self._memory[0])
-        idx = int(round(t * self.rate_hz)) % size
+        step = int(round(t * self.rate_hz))
+        idx = step % size
+        last, self._idx = self._idx, step
+        # Irregular sample times (realtime) can map two states to one slot or skip one.  The
+        # value recalled is always the one stored a period ago (snapshotted when the slot is
+        # entered): re-reading a slot written a sample ago adds P s E twice and diverges.
+        skipped = 0 if last is None else step - last - 1
         for i in range(self.n):
             row = self._memory[i]
-            old = row[idx]
+            if step != last:
+                self._previous_old[i] = self._old[i]
+                self._old[i] = row[idx]
+            old = self._old[i]
             if self.filtered and size > 2:
                 recalled = 0.25 * self._previous_old[i] + 0.5 * old + 0.25 * row[(idx + 1) % size]
             else:
                 recalled = old
-            self._previous_old[i] = old
             s = self._direction(v[i], u[i])
             k = self._project(i, recalled - self.gain * s * err[i])
             row[idx] = k
+            if 0 < skipped < size // 2:  # slots a late state jumped: the newest estimate
+                for j in range(1, skipped + 1):
+                    row[(idx - j) % size] = k
             self.khat[i] = k
         return list(self.khat)
 

@@ -4,8 +4,12 @@ The ``reference`` node: per-joint square / sine / constant references on ``/refe
 Publishes trajectory_msgs/JointTrajectory with ``joint_names`` and one point (positions,
 velocities, accelerations); ``header.stamp`` is the time the sample belongs to.
 
-* ``mode:=realtime``: a timer at ``rate_hz``; reference time 0 is the stamp of the first
-  ``/joint_states`` message (the start of the plant), samples are stamped with ROS time.
+* ``mode:=realtime``: a fixed-rate cycle at ``rate_hz``, samples stamped with ROS time.
+  The reference holds its t = 0 sample until the loop is closed: reference time 0 is the
+  stamp of the first ``/joint_states`` that reports an applied effort (the first command
+  has reached the plant), or of the state ``START_TIMEOUT_NS`` after the first one when
+  no effort is reported.  Otherwise a reference that runs while the graph is still
+  starting up (tens of ms) opens a large error that the periodic laws memorise.
 * ``mode:=lockstep``: one sample per ``/clock`` tick, at and stamped with that sim time.
 """
 
@@ -18,6 +22,9 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+#: Start the reference this long after the first state even if no effort is reported, ns.
+START_TIMEOUT_NS = 500_000_000
 
 
 class ReferenceNode(Node):
@@ -33,6 +40,7 @@ class ReferenceNode(Node):
                                          common.publisher_qos(self.mode))
         self._msg = JointTrajectory(joint_names=self.joints, points=[JointTrajectoryPoint()])
         self.epoch_ns: int | None = None
+        self._first_ns: int | None = None
         self._last_ns: int | None = None
         self.diag = common.DiagnosticsReporter(
             self, nominal_rate_hz=values['rate_hz'] if self.mode == 'realtime' else None)
@@ -49,18 +57,31 @@ class ReferenceNode(Node):
         self.reference = make_reference(values)
 
     def _on_first_state(self, msg: JointState) -> None:
-        if self.epoch_ns is None:
-            self.epoch_ns = common.stamp_to_ns(msg.header.stamp)
-            self.get_logger().info('first joint state: reference time starts')
+        if self.epoch_ns is not None:
+            return
+        stamp = common.stamp_to_ns(msg.header.stamp)
+        if self._first_ns is None:
+            self._first_ns = stamp
+        if any(e != 0.0 for e in msg.effort):
+            why = 'loop closed (first applied effort)'
+        elif stamp - self._first_ns >= START_TIMEOUT_NS:
+            why = f'no effort reported {START_TIMEOUT_NS / 1e9:g} s after the first state'
+        else:
+            return
+        self.epoch_ns = stamp
+        self.get_logger().info(f'{why}: reference time starts')
 
     def _on_timer(self) -> None:
-        if self.epoch_ns is None:
+        if self._first_ns is None:
             return
-        if self._state_sub is not None:  # only its first message was needed
+        now = self.get_clock().now().nanoseconds
+        self.diag.tick()
+        if self.epoch_ns is None:   # hold t = 0 until the loop is closed
+            self._publish(now, 0.0)
+            return
+        if self._state_sub is not None:  # no longer needed
             self.destroy_subscription(self._state_sub)
             self._state_sub = None
-        self.diag.tick()
-        now = self.get_clock().now().nanoseconds
         self._publish(now, seconds(now - self.epoch_ns))
 
     def _on_clock(self, msg: Clock) -> None:

@@ -379,6 +379,40 @@ def test_periodic_law_memory_filter_is_centred_on_the_previous_period():
         assert khat[n] == pytest.approx(recalled + d[n], rel=1e-12)
 
 
+def _state_for(d):
+    v = 1e-3
+    return [(-d / 100.0 - v) / 10.0], [v]
+
+
+def test_periodic_law_irregular_samples_recall_the_previous_period():
+    """Realtime jitter: two states in one slot, or a slot jumped over."""
+    size = 10
+    est = _periodic(False, size)
+    for n in range(size):                       # first period: khat_n = 1.0 in every slot
+        x, v = _state_for(1.0)
+        est.update(t=n * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)
+    # second period, slot 3 visited twice (t = 13 ms and 13.4 ms): both recall the first
+    # period's 1.0; re-reading the slot just written would give 1 + 2 + 2 = 5
+    t = [10, 11, 12, 13, 13.4]
+    out = []
+    for tk in t:
+        x, v = _state_for(2.0)
+        out.append(est.update(t=tk * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0])
+    assert out == pytest.approx([3.0] * 5, rel=1e-12)
+    # a late state jumps from slot 3 to slot 6: slots 4 and 5 take the newest estimate, so
+    # the next period recalls it there instead of a value two periods old
+    x, v = _state_for(0.5)
+    assert est.update(t=16 * DT, dt=3 * DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0] == \
+        pytest.approx(1.5, rel=1e-12)
+    for n in range(17, 24):
+        x, v = _state_for(0.0)
+        est.update(t=n * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)
+    for slot, want in ((24, 1.5), (25, 1.5), (26, 1.5)):
+        x, v = _state_for(0.0)
+        got = est.update(t=slot * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0]
+        assert got == pytest.approx(want, rel=1e-12), slot
+
+
 def test_periodic_law_index_follows_the_step_time():
     est = _periodic(False, 10)
     first = est.update(t=0.003, dt=DT, x=[-0.1], v=[1e-3], u=[0.0], ref=ZERO_REF)[0]
