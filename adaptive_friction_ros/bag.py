@@ -545,6 +545,19 @@ def _f64_array_data(data: bytes) -> np.ndarray | None:
         return None
 
 
+def _fill_by_name(k: int, joints: Sequence[str], names: Sequence[str],
+                  columns: Sequence[tuple[np.ndarray, Sequence[float]]]) -> None:
+    """Copy row ``k`` of each (out, values) pair, matching ``joints`` to ``names``."""
+    index = {name: i for i, name in enumerate(names)}
+    for j, name in enumerate(joints):
+        i = index.get(name)
+        if i is None:
+            continue
+        for out, values in columns:
+            if i < len(values):
+                out[k, j] = values[i]
+
+
 def read_trace(bag: str | os.PathLike, *, progress: Callable[[float], None] | None = None):
     """
     Rebuild the closed-loop Trace of a recorded run; return ``(trace, info)``.
@@ -637,15 +650,7 @@ def read_trace(bag: str | os.PathLike, *, progress: Callable[[float], None] | No
     x = np.full((K, n), np.nan)
     v = np.full((K, n), np.nan)
     for k, m in enumerate(js):
-        index = {name: i for i, name in enumerate(m.name)}
-        for j, name in enumerate(joints):
-            i = index.get(name)
-            if i is None:
-                continue
-            if i < len(m.position):
-                x[k, j] = m.position[i]
-            if i < len(m.velocity):
-                v[k, j] = m.velocity[i]
+        _fill_by_name(k, joints, m.name, ((x, m.position), (v, m.velocity)))
     missing_joints = [name for j, name in enumerate(joints) if np.all(np.isnan(x[:, j]))]
     if missing_joints:
         raise BagError(f'{bag}: joints {", ".join(missing_joints)} not in /joint_states')
@@ -709,17 +714,8 @@ def read_trace(bag: str | os.PathLike, *, progress: Callable[[float], None] | No
             r = refs[i]
             pt = r.points[0]
             has_ref[k] = True
-            index = {name: q for q, name in enumerate(r.joint_names)}
-            for j, name in enumerate(joints):
-                q = index.get(name)
-                if q is None:
-                    continue
-                if q < len(pt.positions):
-                    xd[k, j] = pt.positions[q]
-                if q < len(pt.velocities):
-                    vd[k, j] = pt.velocities[q]
-                if q < len(pt.accelerations):
-                    ad[k, j] = pt.accelerations[q]
+            _fill_by_name(k, joints, r.joint_names, ((xd, pt.positions), (vd, pt.velocities),
+                                                     (ad, pt.accelerations)))
     else:
         info['warnings'].append('/reference: not in the bag (NaN)')
 
