@@ -9,6 +9,7 @@ use these helpers live in ``test/conftest.py``.
 from __future__ import annotations
 
 import fcntl
+import functools
 import os
 from pathlib import Path
 import signal
@@ -31,6 +32,14 @@ EXECUTABLES = (
 )
 
 _session_prefix: Path | None = None
+
+
+# --------------------------------------------------------------------------- offline runs
+@functools.lru_cache(maxsize=None)
+def offline_run(name: str, dt: float | None = None, overrides: tuple[str, ...] = ()):
+    """Return ``reproduction.run_scenario(...)``, simulated once per test session."""
+    from adaptive_friction_ros.reproduction import run_scenario
+    return run_scenario(name, dt=dt, overrides=overrides)
 
 
 # --------------------------------------------------------------------------- install prefix

@@ -62,16 +62,17 @@ def main(args: list[str] | None = None) -> int:
     names = list(reproduction.SCENARIOS)
     if ns.scenarios:
         names = [n.strip() for n in ns.scenarios.split(',') if n.strip()]
-        unknown = [n for n in names if n not in list_scenarios()]
+        known = list_scenarios()
+        unknown = [n for n in names if n not in known]
         if unknown:
-            fail(PROG, f'unknown scenario {unknown[0]!r}; known: {", ".join(list_scenarios())}')
+            fail(PROG, f'unknown scenario {unknown[0]!r}; known: {", ".join(known)}')
     if ns.dt is not None and not (ns.dt > 0):
         fail(PROG, f'--dt must be > 0 s, not {ns.dt}')
     if ns.readme is not None:
         if not ns.readme.is_file():
             fail(PROG, f'--readme {ns.readme}: no such file')
         try:
-            reproduction.update_readme(ns.readme.read_text(), '', command='')
+            reproduction.readme_block(ns.readme.read_text())
         except ValueError as exc:
             fail(PROG, f'--readme {ns.readme}: {exc}')
     try:

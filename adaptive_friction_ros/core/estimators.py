@@ -169,6 +169,12 @@ class LyapunovEstimator(Estimator):
         cap = inertia / dt
         return s, (cap if not sigma <= cap else sigma)
 
+    def _stuck_floor(self, k0: float, k1: float, w0: float, w1: float) -> float:
+        """Return ``k1``, or ``k0`` when raise_only forbids a stuck step to lower khat."""
+        if self.raise_only and k1 < k0 and w0 == 0.0 and w1 == 0.0:
+            return k0
+        return k1
+
     def _update_scalar(self, dt: float, v0: Sequence[float], v1: Sequence[float],
                        u: Sequence[float]) -> None:
         m = self.dynamics.mass
@@ -178,9 +184,7 @@ class LyapunovEstimator(Estimator):
                 continue
             k0 = self.khat[i]
             k1 = k0 + sigma * ((s * u[i] - k0) * dt / m - (abs(v1[i]) - abs(v0[i])))
-            if k1 < k0 and self.raise_only and v0[i] == 0.0 and v1[i] == 0.0:
-                continue
-            self.khat[i] = self._project(i, k1)
+            self.khat[i] = self._project(i, self._stuck_floor(k0, k1, v0[i], v1[i]))
 
     def _update_coupled(self, dt: float, x0: Sequence[float], v0: Sequence[float],
                         v1: Sequence[float], u: Sequence[float]) -> None:
@@ -202,9 +206,7 @@ class LyapunovEstimator(Estimator):
                 continue
             predicted = a0[i] - sum(minv[i][j] * fhat[j] for j in range(n))
             k1 = self.khat[i] + sigma * (s * predicted * dt - (abs(v1[i]) - abs(v0[i])))
-            if k1 < self.khat[i] and self.raise_only and v0[i] == 0.0 and v1[i] == 0.0:
-                continue
-            new[i] = self._project(i, k1)
+            new[i] = self._project(i, self._stuck_floor(self.khat[i], k1, v0[i], v1[i]))
         self.khat = new
 
     @property
@@ -252,14 +254,14 @@ class PeriodicAdaptiveLaw(_SlidingLaw):
         self._memory = [[0.0] * len(self._memory[0]) for _ in range(self.n)]
         self._previous_old = [0.0] * self.n
         self._old = [0.0] * self.n
-        self._idx: int | None = None
+        self._step: int | None = None
 
     def update(self, *, t, dt, x, v, u, ref):  # noqa: D102
         err = self._errors(x, v, ref)
         size = len(self._memory[0])
         step = int(round(t * self.rate_hz))
         idx = step % size
-        last, self._idx = self._idx, step
+        last, self._step = self._step, step
         # Irregular sample times (realtime) can map two states to one slot or skip one.  The
         # value recalled is always the one stored a period ago (snapshotted when the slot is
         # entered): re-reading a slot written a sample ago adds P s E twice and diverges.

@@ -530,28 +530,33 @@ class FixedRate:
         return True
 
 
+def _fixed_rates(node: Node) -> list[FixedRate]:
+    return node.__dict__.setdefault('fixed_rates', [])
+
+
 def create_fixed_rate(node: Node, period_ns: int, callback: Callable[[], None]) -> FixedRate:
     """Register a fixed-rate cycle of ``node`` (run by :func:`run_node`); return it."""
     cycle = FixedRate(period_ns, callback)
-    node.__dict__.setdefault('fixed_rates', []).append(cycle)
+    _fixed_rates(node).append(cycle)
     return cycle
 
 
 def _spin(executor, node: Node, stop: list) -> None:
     """Spin until stopped, running the node's fixed-rate cycles on their deadlines."""
+    cycles = _fixed_rates(node)   # the live list: a cycle may be created later (plant start)
     while rclpy.ok() and not stop and not getattr(node, 'done', False):
-        cycles = [c for c in getattr(node, 'fixed_rates', ()) if not c.cancelled]
-        if not cycles:
-            executor.spin_once(timeout_sec=0.1)
-            continue
         now = time.monotonic_ns()
-        ran = False
+        ran, next_ns = False, None
         for cycle in cycles:  # every due cycle runs, not just the first
+            if cycle.cancelled:
+                continue
             ran = cycle.run_due(now) or ran
+            if next_ns is None or cycle.next_ns < next_ns:
+                next_ns = cycle.next_ns
         if ran:
             continue
-        wait_ns = min(c.next_ns for c in cycles) - now
-        executor.spin_once(timeout_sec=max(wait_ns, 0) / 1e9)
+        wait_s = 0.1 if next_ns is None else max(next_ns - now, 0) / 1e9
+        executor.spin_once(timeout_sec=wait_s)
 
 
 def run_node(node_cls: Callable[..., Node], args: list[str] | None = None,

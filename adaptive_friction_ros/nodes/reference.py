@@ -49,14 +49,14 @@ class ReferenceNode(Node):
             self._state_sub = None
         else:
             self._state_sub = self.create_subscription(
-                JointState, 'joint_states', self._on_first_state, common.latest_qos())
+                JointState, 'joint_states', self._on_start_state, common.latest_qos())
             self.timer = common.create_fixed_rate(self, period_ns(values['rate_hz']),
                                                   self._on_timer)
 
     def _on_params(self, values: dict) -> None:
         self.reference = make_reference(values)
 
-    def _on_first_state(self, msg: JointState) -> None:
+    def _on_start_state(self, msg: JointState) -> None:
         if self.epoch_ns is not None:
             return
         stamp = common.stamp_to_ns(msg.header.stamp)

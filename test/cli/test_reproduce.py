@@ -8,14 +8,14 @@ import subprocess
 import sys
 
 from adaptive_friction_ros import reproduction
-from afr_testing import REPO_ROOT
+from afr_testing import offline_run, REPO_ROOT
 import pytest
 
 
 @pytest.fixture(scope='module')
 def all_runs():
-    """Every DESIGN.md scenario at the default 1 ms step (about 25 s)."""
-    return reproduction.run_scenarios()
+    """Every DESIGN.md scenario at the default 1 ms step (shared with test/core)."""
+    return {name: offline_run(name) for name in reproduction.SCENARIOS}
 
 
 def _reproduce(*args: str, cwd: Path) -> subprocess.CompletedProcess:

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import functools
 
-from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario
-from adaptive_friction_ros.core.simulator import simulate
+from afr_testing import offline_run
 import numpy as np
 
 DT_DEFAULT = 1e-3
@@ -22,14 +21,15 @@ DT_FINE = 1e-4
 
 @functools.lru_cache(maxsize=None)
 def run(name: str, dt: float = DT_DEFAULT):
-    """Return (trace, metrics) of scenario ``name`` at step ``dt`` (cached)."""
-    scenario = load_scenario(name, dt=dt)
-    if dt != DT_DEFAULT:
+    """Return (trace, metrics) of scenario ``name`` at step ``dt`` (one run per session)."""
+    if dt == DT_DEFAULT:   # the scenarios' own step: the run the reproduce tests use too
+        result = offline_run(name)
+    else:
         # same integration substep as at 1 ms (the closed-form plants ignore substeps)
-        sub = max(1, int(round(scenario.params['plant']['substeps'] * dt / DT_DEFAULT)))
-        scenario = load_scenario(name, [f'plant.substeps={sub}'], dt=dt)
-    trace = simulate(scenario)
-    return trace, compute_metrics(trace, source='offline', mode='offline')
+        substeps = load_scenario(name).params['plant']['substeps']
+        sub = max(1, int(round(substeps * dt / DT_DEFAULT)))
+        result = offline_run(name, dt, (f'plant.substeps={sub}',))
+    return result.trace, result.metrics
 
 
 def window_rms(trace, t0: float, t1: float) -> list[float]:
