@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario, Scenario
-from adaptive_friction_ros.core.simulator import simulate
+from adaptive_friction_ros.simulator import simulate
 from adaptive_friction_ros.core.trace import Trace
 import numpy as np
 

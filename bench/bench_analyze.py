@@ -20,7 +20,7 @@ from adaptive_friction_ros.bag import BagWriter, DEFAULT_TOPICS, make_qos, read_
     typestore
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario
-from adaptive_friction_ros.core.simulator import simulate
+from adaptive_friction_ros.simulator import simulate
 import numpy as np
 
 

@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
-from adaptive_friction_ros.core.simulator import simulate  # noqa: E402
+from adaptive_friction_ros.simulator import simulate  # noqa: E402
 
 
 def measure(name: str, repeat: int) -> dict:

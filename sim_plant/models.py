@@ -21,16 +21,13 @@ import math
 from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import ArmDynamics, make_dynamics, MassDynamics
+from adaptive_friction_ros.core.signs import saturate, sgn
 from adaptive_friction_ros.core.timebase import seconds
 from sim_plant.friction import FrictionModel, make_friction
 
 __all__ = ['Plant', 'make_plant']
 
 _MAX_EVENTS = 8
-
-
-def _sgn(x: float) -> float:
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 class Plant:
@@ -70,11 +67,7 @@ class Plant:
     def step(self, u: Sequence[float], dt_ns: int) -> None:
         """Advance one step of ``dt_ns`` nanoseconds with the command ``u`` held."""
         applied = [float(c) for c in u]
-        self.saturated = False
-        for i, lim in enumerate(self.effort_limit):
-            if lim > 0.0 and abs(applied[i]) > lim:
-                applied[i] = lim if applied[i] > 0.0 else -lim
-                self.saturated = True
+        self.saturated = saturate(applied, self.effort_limit)
         t0 = seconds(self.t_ns)
         dt = seconds(dt_ns)
         if self._closed_form:
@@ -163,7 +156,7 @@ class Plant:
     def _modes(self, th: Sequence[float], w: Sequence[float], tau: Sequence[float],
                t: float, levels: Sequence[float]) -> list[float]:
         """Stick/slip test: motion signs, 0 for joints that stay stuck."""
-        modes = [_sgn(wi) for wi in w]
+        modes = [sgn(wi) for wi in w]
         fr = self.friction
         while True:
             stuck = [i for i in range(self.n) if modes[i] == 0.0]
@@ -180,7 +173,7 @@ class Plant:
                     worst, worst_excess, worst_force = i, excess, held
             if worst < 0:
                 return modes
-            modes[worst] = _sgn(worst_force)
+            modes[worst] = sgn(worst_force)
 
     def _substep(self, tau: Sequence[float], t: float, h: float) -> None:
         th, w = self.x, self.v

@@ -15,7 +15,7 @@ import time
 from adaptive_friction_ros.cli.common import fail, ProgressBar, write_json
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import list_scenarios, load_scenario, ScenarioError
-from adaptive_friction_ros.core.simulator import build_closed_loop
+from adaptive_friction_ros.simulator import build_closed_loop
 
 PROG = 'simulate'
 

@@ -19,15 +19,12 @@ from __future__ import annotations
 from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import make_dynamics
+from adaptive_friction_ros.core.signs import saturate, sgn
 
 __all__ = ['Controller', 'FeedbackLinearization', 'SlidingSurfaceLaw', 'ComputedTorque',
            'make_controller']
 
 Ref = tuple[Sequence[float], Sequence[float], Sequence[float]]
-
-
-def _sgn(x: float) -> float:
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 class Controller:
@@ -59,13 +56,9 @@ class Controller:
         if self.compensate:
             intent = self.sign_mode == 'intent'
             for i in range(self.n):
-                s = _sgn(v[i]) if v[i] != 0.0 else (_sgn(push[i]) if intent else 0.0)
+                s = sgn(v[i]) if v[i] != 0.0 else (sgn(push[i]) if intent else 0.0)
                 u[i] += khat[i] * s
-        self.saturated = False
-        for i, lim in enumerate(self.effort_limit):
-            if lim > 0.0 and abs(u[i]) > lim:
-                u[i] = lim if u[i] > 0.0 else -lim
-                self.saturated = True
+        self.saturated = saturate(u, self.effort_limit)
         return u
 
     @property

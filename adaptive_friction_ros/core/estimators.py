@@ -23,15 +23,12 @@ from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import make_dynamics, MassDynamics
 from adaptive_friction_ros.core.shaping import make_shaping, Shaping
+from adaptive_friction_ros.core.signs import sgn
 
 __all__ = ['Estimator', 'LyapunovEstimator', 'PeriodicAdaptiveLaw', 'StatePeriodicLaw',
            'GradientLaw', 'FixedEstimate', 'make_estimator', 'sliding_error']
 
 Ref = tuple[Sequence[float], Sequence[float], Sequence[float]]
-
-
-def _sgn(x: float) -> float:
-    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 def sliding_error(x: float, v: float, pos: float, vel: float, lam: float) -> float:
@@ -74,8 +71,8 @@ class Estimator:
 
     def _direction(self, v: float, push: float) -> float:
         if v != 0.0:
-            return _sgn(v)
-        return _sgn(push) if self.sign_mode == 'intent' else 0.0
+            return sgn(v)
+        return sgn(push) if self.sign_mode == 'intent' else 0.0
 
     @property
     def label(self) -> str:
@@ -198,7 +195,7 @@ class LyapunovEstimator(Estimator):
         a0 = [sum(minv[i][j] * drive[j] for j in range(n)) for i in range(n)]
         terms = [self._step_terms(i, dt, v0[i], v1[i], a0[i], 1.0 / minv[i][i])
                  for i in range(n)]
-        signs = [s if s else _sgn(v1[i]) for i, (s, _) in enumerate(terms)]
+        signs = [s if s else sgn(v1[i]) for i, (s, _) in enumerate(terms)]
         fhat = [signs[j] * self.khat[j] for j in range(n)]
         new = list(self.khat)
         for i, (s, sigma) in enumerate(terms):

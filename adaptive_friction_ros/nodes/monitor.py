@@ -6,7 +6,7 @@ SIGINT).  It subscribes raw (no deserialisation on the hot path) to ``/joint_sta
 ``/reference``, ``/friction_estimate``, ``/effort_commands`` and ``/plant/friction_truth``,
 polling them (no executor) and storing the bytes and the message info; :meth:`trace`
 decodes them once at the end into a core :class:`Trace` with the rows of
-:func:`core.simulator.simulate`:
+:func:`simulator.simulate`:
 
 * lockstep: row k = state k, the reference sample stamped like it, and the k-th estimate,
   truth and command (every writer publishes once per step; the k-th message is the one

@@ -172,7 +172,7 @@ def mcap_decode_all(bag) -> dict[str, int]:
 def _offline_metrics(scenario: str, duration: float) -> dict:
     from adaptive_friction_ros.core.metrics import compute_metrics
     from adaptive_friction_ros.core.scenarios import load_scenario
-    from adaptive_friction_ros.core.simulator import simulate
+    from adaptive_friction_ros.simulator import simulate
     trace = simulate(load_scenario(scenario, duration=duration))
     return json.loads(json.dumps(compute_metrics(trace, source='offline', mode='lockstep')))
 

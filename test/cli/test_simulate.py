@@ -78,7 +78,7 @@ def test_no_plots_skips_the_figures_and_options_apply(tmp_path):
 def test_trace_file_equals_the_in_process_run(tmp_path):
     """The CLI runs the same core closed loop: its trace equals simulate() bit for bit."""
     from adaptive_friction_ros.core.scenarios import load_scenario
-    from adaptive_friction_ros.core.simulator import simulate as run_offline
+    from adaptive_friction_ros.simulator import simulate as run_offline
     from adaptive_friction_ros.core.trace import Trace
 
     out = tmp_path / 'run'

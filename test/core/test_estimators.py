@@ -167,7 +167,7 @@ def _delayed_loop(stuck_learning, delay_steps, steps=6000):
     from collections import deque
 
     from adaptive_friction_ros.core.scenarios import load_scenario
-    from adaptive_friction_ros.core.simulator import build_closed_loop
+    from adaptive_friction_ros.simulator import build_closed_loop
 
     loop = build_closed_loop(load_scenario(
         'fig3e', [f'estimator.stuck_learning={stuck_learning}']))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 
 from adaptive_friction_ros.core.scenarios import load_scenario
-from adaptive_friction_ros.core.simulator import simulate
+from adaptive_friction_ros.simulator import simulate
 from adaptive_friction_ros.core.trace import Trace
 import numpy as np
 import pytest

@@ -6,7 +6,7 @@ from adaptive_friction_ros.core.control import make_controller
 from adaptive_friction_ros.core.estimators import make_estimator
 from adaptive_friction_ros.core.references import make_reference
 from adaptive_friction_ros.core.scenarios import load_scenario
-from adaptive_friction_ros.core.simulator import build_closed_loop, simulate
+from adaptive_friction_ros.simulator import build_closed_loop, simulate
 from adaptive_friction_ros.core.trace import FIELDS, Trace
 import numpy as np
 import pytest
