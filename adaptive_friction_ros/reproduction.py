@@ -1,7 +1,7 @@
 """
 Reproduce the paper's figures 2-9 from our own offline runs and judge each claim.
 
-:func:`run_scenarios` simulates every scenario of DESIGN.md; :data:`CLAIMS` states what the
+:func:`run_scenarios` simulates every scenario of docs/CONTRACTS.md; :data:`CLAIMS` states what the
 paper (and the corrected EQUATIONS.md section 5) says about each figure, the numeric
 criterion we hold our runs to (issue 2), and how to measure it; :func:`judge` applies them;
 :func:`render_report` and :func:`render_table` turn the findings into ``REPORT.md`` and the
@@ -17,11 +17,11 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario, Scenario
-from adaptive_friction_ros.simulator import simulate
 from adaptive_friction_ros.core.trace import Trace
+from adaptive_friction_ros.simulator import simulate
 import numpy as np
 
-#: Every scenario of DESIGN.md, in the order of the paper's figures.
+#: Every scenario of docs/CONTRACTS.md, in the order of the paper's figures.
 SCENARIOS = (
     'fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c', 'fig4e',
     'fig5', 'fig5_nocomp', 'fig5_fast', 'fig6', 'fig6_gradient', 'fig8', 'fig8_gradient',
@@ -123,13 +123,21 @@ def _arm_fast(runs: Mapping[str, Run]) -> Finding:
                    all(v is not None and v < 1.5 for v in t5))
 
 
+#: RMS e [15, 30] s that EQUATIONS.md section 5 expects of the periodic laws, and the margin
+#: our criterion allows above it (the finer step of ``--dt 1e-4`` only lowers the error).
+PERIODIC_EXPECTED = {'fig6': 1.5e-4, 'fig8': 2.4e-4}
+PERIODIC_MARGIN = 1.05
+
+
 def _versus_baseline(name: str, baseline: str) -> Callable[[Mapping[str, Run]], Finding]:
+    bound = PERIODIC_MARGIN * PERIODIC_EXPECTED[name]
+
     def check(runs: Mapping[str, Run]) -> Finding:
         ours = runs[name].rms_window(15.0, 30.0)[0]
         base = runs[baseline].rms_window(15.0, 30.0)[0]
         gain = base / ours if ours > 0 else float('inf')
         return Finding(f'RMS e [15,30] s {ours:.3g} vs {base:.3g} gradient law '
-                       f'({gain:.0f}x better)', ours < 1e-3 and gain >= 5.0)
+                       f'({gain:.0f}x better)', ours < bound and gain >= 5.0)
     return check
 
 
@@ -163,10 +171,12 @@ CLAIMS: tuple[Claim, ...] = (
     Claim('Fig. 5 (k1=150)', '(ours) faster first-joint estimator gain', 'not in the paper',
           't5 < 1.5 s, both joints', ('fig5_fast',), _arm_fast),
     Claim('Fig. 6 vs 7', 'periodic adaptive law on kc(t) beats the constant-parameter law',
-          'RMS e [15,30] ~1.5e-4', 'RMS e [15,30] s < 1e-3 and >= 5x better than gradient',
+          'RMS e [15,30] ~1.5e-4',
+          'RMS e [15,30] s < 1.575e-4 (1.5e-4 + 5 %) and >= 5x better than gradient',
           ('fig6', 'fig6_gradient'), _versus_baseline('fig6', 'fig6_gradient')),
     Claim('Fig. 8 vs 9', 'state-periodic law on kc(x): more precise, faster convergence',
-          'RMS e [15,30] ~2.4e-4', 'RMS e [15,30] s < 1e-3 and >= 5x better than gradient',
+          'RMS e [15,30] ~2.4e-4',
+          'RMS e [15,30] s < 2.52e-4 (2.4e-4 + 5 %) and >= 5x better than gradient',
           ('fig8', 'fig8_gradient'), _versus_baseline('fig8', 'fig8_gradient')),
 )
 

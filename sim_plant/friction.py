@@ -49,6 +49,11 @@ class FrictionModel:
         return (self.law == 'constant' and not any(self.viscous)
                 and not any(self.excess))
 
+    @property
+    def depends_on_position(self) -> bool:
+        """Return True when kc varies with position (the plant re-evaluates it per stage)."""
+        return self.law == 'position_periodic'
+
     def level(self, i: int, t: float, x: float) -> float:
         """Return the Coulomb level kc of joint ``i`` at time ``t`` (s) and position ``x``."""
         kc = self.kc[i]

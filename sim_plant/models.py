@@ -12,12 +12,14 @@ Friction follows :class:`sim_plant.friction.FrictionModel`; the stick/slip logic
 
 For a single mass with constant Coulomb friction the step is computed in closed form
 (piecewise-constant acceleration); every other case is integrated with ``substeps``
-midpoint (RK2) substeps per step, each restarted at a located zero crossing.
+midpoint (RK2) substeps per step, each restarted at a located zero crossing.  The midpoint
+stage takes kc at the midpoint time and position, so kc(t) and kc(x) are both integrated to
+second order.  The arm's M, V and G come from
+:meth:`adaptive_friction_ros.core.dynamics.ArmDynamics.terms` (their one home).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import ArmDynamics, make_dynamics, MassDynamics
@@ -48,8 +50,10 @@ class Plant:
         self.substeps = int(substeps)
         self._x0, self._v0 = [float(a) for a in x0], [float(b) for b in v0]
         self._closed_form = isinstance(dynamics, MassDynamics) and friction.is_plain_coulomb
-        self._arm = ((dynamics.m1, dynamics.m2, dynamics.l1, dynamics.l2, dynamics.g)
-                     if isinstance(dynamics, ArmDynamics) else None)
+        self._arm = isinstance(dynamics, ArmDynamics)
+        self._kc_of_x = friction.depends_on_position
+        if self._arm:   # one call less per evaluation: the arm's accelerations directly
+            self._accelerations = self._arm_accelerations
         self.reset()
 
     def reset(self) -> None:
@@ -108,42 +112,20 @@ class Plant:
                        modes: Sequence[float], levels: Sequence[float]) -> list[float]:
         """Accelerations with stuck joints (mode 0) held: M_mm a_m = (tau - b - F)_m."""
         fr = self.friction
-        if self._arm is not None:
-            return self._arm_accelerations(th, w, tau, modes, levels)
-        bias = self.dynamics.bias(th, w)
-        rhs = [tau[i] - bias[i] - (fr.kinetic(i, modes[i], w[i], levels[i]) if modes[i] else 0.0)
-               for i in range(self.n)]
-        if isinstance(self.dynamics, MassDynamics):
-            m = self.dynamics.mass
-            return [rhs[i] / m if modes[i] else 0.0 for i in range(self.n)]
-        (m11, m12), (_, m22) = self.dynamics.inertia(th)
-        if modes[0] and modes[1]:
-            det = m11 * m22 - m12 * m12
-            return [(m22 * rhs[0] - m12 * rhs[1]) / det, (m11 * rhs[1] - m12 * rhs[0]) / det]
-        if modes[0]:
-            return [rhs[0] / m11, 0.0]
-        if modes[1]:
-            return [0.0, rhs[1] / m22]
-        return [0.0, 0.0]
+        m = self.dynamics.mass
+        return [(tau[i] - fr.kinetic(i, modes[i], w[i], levels[i])) / m if modes[i] else 0.0
+                for i in range(self.n)]
 
     def _arm_accelerations(self, th: Sequence[float], w: Sequence[float],
                            tau: Sequence[float], modes: Sequence[float],
-                           levels: Sequence[float]) -> list[float]:
-        """Two-link :meth:`_accelerations` with M, V + G inlined (same arithmetic, ~2x faster)."""
-        m1, m2, l1, l2, g = self._arm
-        w0, w1 = w[0], w[1]
+                           levels: Sequence[float],
+                           terms: Sequence[float] | None = None) -> list[float]:
+        """Two-link :meth:`_accelerations` from ``ArmDynamics.terms`` (M entries, V + G)."""
+        m11, m12, m22, b1, b2 = self.dynamics.terms(th, w) if terms is None else terms
         mode0, mode1 = modes[0], modes[1]
-        h = m2 * l1 * l2 * math.sin(th[1])
-        g2 = m2 * l2 * g * math.cos(th[0] + th[1])
-        b0 = -h * w1 * w1 - 2.0 * h * w0 * w1 + g2 + (m1 + m2) * l1 * g * math.cos(th[0])
-        b1 = h * w0 * w0 + g2
         fr = self.friction
-        r0 = tau[0] - b0 - (fr.kinetic(0, mode0, w0, levels[0]) if mode0 else 0.0)
-        r1 = tau[1] - b1 - (fr.kinetic(1, mode1, w1, levels[1]) if mode1 else 0.0)
-        c2 = math.cos(th[1])
-        m22 = l2 * l2 * m2
-        m12 = m22 + l1 * l2 * m2 * c2
-        m11 = m22 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2)
+        r0 = tau[0] - b1 - (fr.kinetic(0, mode0, w[0], levels[0]) if mode0 else 0.0)
+        r1 = tau[1] - b2 - (fr.kinetic(1, mode1, w[1], levels[1]) if mode1 else 0.0)
         if mode0 and mode1:
             det = m11 * m22 - m12 * m12
             return [(m22 * r0 - m12 * r1) / det, (m11 * r1 - m12 * r0) / det]
@@ -158,13 +140,22 @@ class Plant:
         """Stick/slip test: motion signs, 0 for joints that stay stuck."""
         modes = [sgn(wi) for wi in w]
         fr = self.friction
+        if self._arm:
+            terms = self.dynamics.terms(th, w)
+            m11, m12, m22, b1, b2 = terms
+            inertia = ((m11, m12), (m12, m22))
+            bias: Sequence[float] = (b1, b2)
+        else:
+            inertia = self.dynamics.inertia(th)
+            bias = self.dynamics.bias(th, w)
         while True:
             stuck = [i for i in range(self.n) if modes[i] == 0.0]
             if not stuck:
                 return modes
-            acc = self._accelerations(th, w, tau, modes, levels)
-            bias = self.dynamics.bias(th, w)
-            inertia = self.dynamics.inertia(th)
+            if self._arm:
+                acc = self._arm_accelerations(th, w, tau, modes, levels, terms)
+            else:
+                acc = self._accelerations(th, w, tau, modes, levels)
             worst, worst_excess, worst_force = -1, 0.0, 0.0
             for i in stuck:
                 held = tau[i] - bias[i] - sum(inertia[i][j] * acc[j] for j in range(self.n))
@@ -182,7 +173,7 @@ class Plant:
             tm = t + (h - remaining) + 0.5 * remaining
             levels = [self.friction.level(i, tm, th[i]) for i in range(self.n)]
             modes = self._modes(th, w, tau, tm, levels)
-            th1, w1 = self._rk2(th, w, tau, modes, levels, remaining)
+            th1, w1 = self._rk2(th, w, tau, modes, levels, remaining, tm)
             # earliest reversal of a moving joint inside the substep
             frac, hit = 1.0, -1
             for i in range(self.n):
@@ -195,7 +186,7 @@ class Plant:
                 break
             dt_hit = frac * remaining
             if dt_hit > 0.0:
-                th, w = self._rk2(th, w, tau, modes, levels, dt_hit)
+                th, w = self._rk2(th, w, tau, modes, levels, dt_hit, tm)
             w = list(w)
             w[hit] = 0.0
             remaining -= dt_hit
@@ -204,12 +195,22 @@ class Plant:
         self.x, self.v = list(th), list(w)
 
     def _rk2(self, th: Sequence[float], w: Sequence[float], tau: Sequence[float],
-             modes: Sequence[float], levels: Sequence[float],
-             h: float) -> tuple[list[float], list[float]]:
+             modes: Sequence[float], levels: Sequence[float], h: float,
+             t_mid: float) -> tuple[list[float], list[float]]:
+        """
+        One midpoint (RK2) step of ``h`` seconds; ``levels`` are kc at (t_mid, th).
+
+        The midpoint stage, which alone sets the result, takes kc at the midpoint time
+        ``t_mid`` and, for a position-dependent kc(x), at the midpoint position: kc taken at
+        the start position would make the step first order in kc(x).
+        """
         n = self.n
         a0 = self._accelerations(th, w, tau, modes, levels)
         wm = [w[i] + 0.5 * h * a0[i] for i in range(n)]
         thm = [th[i] + 0.5 * h * w[i] for i in range(n)]
+        if self._kc_of_x:
+            fr = self.friction
+            levels = [fr.level(i, t_mid, thm[i]) for i in range(n)]
         a1 = self._accelerations(thm, wm, tau, modes, levels)
         return ([th[i] + h * wm[i] for i in range(n)],
                 [w[i] + h * a1[i] if modes[i] else 0.0 for i in range(n)])

@@ -8,10 +8,12 @@ Control laws with friction feed-forward (EQUATIONS.md sections 1, 3, 4).
 * :class:`ComputedTorque` (eq. 36, two-link arm): :math:`\tau = M(\ddot\theta_d + K_v \dot E
   + K_p E) + V + G + \hat k \odot s` with :math:`E = \theta_d - \theta`.
 
-``s`` is the compensation direction: ``sgn(v)`` while moving; at rest the ``intent`` mode
-uses the sign of the feedback push (the friction-free part of the command), the ``velocity``
-mode the paper's literal ``sgn(0) = 0``.  Efforts in N (N m); the command is clipped to
-``effort_limit`` when that is > 0.
+``s`` is the compensation direction (:func:`compensation_sign`): ``sgn(v)`` while moving; at
+rest the ``intent`` mode uses the sign of the feedback push (the friction-free part of the
+command), the ``velocity`` mode the paper's literal ``sgn(0) = 0``.  The sliding-surface push
+is :func:`adaptive_friction_ros.core.sliding.sliding_push`, which the section-4 estimators use
+for their own ``s``.  Efforts in N (N m); the command is clipped to ``effort_limit`` when that
+is > 0.
 """
 
 from __future__ import annotations
@@ -20,11 +22,25 @@ from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import make_dynamics
 from adaptive_friction_ros.core.signs import saturate, sgn
+from adaptive_friction_ros.core.sliding import sliding_push
 
 __all__ = ['Controller', 'FeedbackLinearization', 'SlidingSurfaceLaw', 'ComputedTorque',
-           'make_controller']
+           'compensation_sign', 'make_controller']
 
 Ref = tuple[Sequence[float], Sequence[float], Sequence[float]]
+
+
+def compensation_sign(v: float, push: float, intent: bool) -> float:
+    """
+    Return the friction compensation direction s of one joint: 1.0, -1.0 or 0.0.
+
+    ``sgn(v)`` while moving; at rest ``sgn(push)`` (the intent sign) when ``intent``, else 0
+    (the paper's literal ``sgn(0) = 0``).  Estimators that must use the controller's ``s``
+    call this with the same push.
+    """
+    if v != 0.0:
+        return sgn(v)
+    return sgn(push) if intent else 0.0
 
 
 class Controller:
@@ -36,6 +52,8 @@ class Controller:
         self.n = len(params['joints'])
         self.compensate = bool(params['compensate'])
         self.saturated = False
+        #: the compensation direction s of every joint at the last ``compute``
+        self.direction = [0.0] * self.n
         self.retune(params)
 
     def retune(self, params: Mapping[str, Any]) -> None:
@@ -53,11 +71,11 @@ class Controller:
                 khat: Sequence[float]) -> list[float]:
         """Return the effort command for state (x, v), reference sample and estimate."""
         u, push = self.feedback(x, v, ref)
+        intent = self.sign_mode == 'intent'
+        self.direction = [compensation_sign(v[i], push[i], intent) for i in range(self.n)]
         if self.compensate:
-            intent = self.sign_mode == 'intent'
             for i in range(self.n):
-                s = sgn(v[i]) if v[i] != 0.0 else (sgn(push[i]) if intent else 0.0)
-                u[i] += khat[i] * s
+                u[i] += khat[i] * self.direction[i]
         self.saturated = saturate(u, self.effort_limit)
         return u
 
@@ -96,11 +114,8 @@ class SlidingSurfaceLaw(Controller):
 
     def feedback(self, x, v, ref):  # noqa: D102
         pos, vel, acc = ref
-        u = [0.0] * self.n
-        for i in range(self.n):
-            ev = v[i] - vel[i]
-            big_e = ev + self.lam * (x[i] - pos[i])
-            u[i] = self.mass * (-self.alpha * big_e - self.lam * ev + acc[i])
+        u = [sliding_push(x[i], v[i], pos[i], vel[i], acc[i], alpha=self.alpha, lam=self.lam,
+                          mass=self.mass) for i in range(self.n)]
         return u, list(u)
 
 

@@ -19,6 +19,8 @@ from typing import Any, Mapping, Sequence
 
 __all__ = ['ArmDynamics', 'MassDynamics', 'make_dynamics']
 
+_AT_REST = (0.0, 0.0)
+
 
 class MassDynamics:
     """Independent masses ``m`` per joint: M = m I, V = G = 0."""
@@ -51,31 +53,47 @@ class ArmDynamics:
         self.m1, self.m2 = float(masses[0]), float(masses[1])
         self.l1, self.l2 = float(lengths[0]), float(lengths[1])
         self.g = float(gravity)
+        m1, m2, l1, l2, g = self.m1, self.m2, self.l1, self.l2, self.g
+        # constant factors of M11 = l2^2 m2 + 2 l1 l2 m2 c2 + l1^2 (m1 + m2), M12, M22, V, G
+        self._k = (l2 * l2 * m2, l1 * l2 * m2, l1 * l1 * (m1 + m2), 2.0 * l1 * l2 * m2,
+                   m2 * l1 * l2, m2 * l2 * g, (m1 + m2) * l1 * g)
+
+    def terms(self, th: Sequence[float],
+              w: Sequence[float]) -> tuple[float, float, float, float, float]:
+        """
+        Return ``(M11, M12, M22, b1, b2)``: the mass matrix entries (kg m^2) and b = V + G (N m).
+
+        The one place the arm's equations (31)-(33) are written; :meth:`inertia`, :meth:`bias`
+        and the plant's accelerations all come from here (flat floats: the plant calls this
+        twice per substep).  The products of constants are taken once in ``__init__`` in the
+        order of the left-to-right products above, so the values are bit-identical to them.
+        """
+        k22, k12, k11, k11c, kh, kg2, kg1 = self._k
+        w1, w2 = w[0], w[1]
+        c2 = math.cos(th[1])
+        m12 = k22 + k12 * c2
+        m11 = k22 + k11c * c2 + k11
+        h = kh * math.sin(th[1])
+        g2 = kg2 * math.cos(th[0] + th[1])
+        b1 = -h * w2 * w2 - 2.0 * h * w1 * w2 + g2 + kg1 * math.cos(th[0])
+        b2 = h * w1 * w1 + g2
+        return m11, m12, k22, b1, b2
 
     def inertia(self, th: Sequence[float]) -> list[list[float]]:
         """Return the mass matrix M(theta) (kg m^2)."""
-        m2, l1, l2 = self.m2, self.l1, self.l2
-        c2 = math.cos(th[1])
-        m22 = l2 * l2 * m2
-        m12 = m22 + l1 * l2 * m2 * c2
-        m11 = m22 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (self.m1 + m2)
+        m11, m12, m22, _, _ = self.terms(th, _AT_REST)
         return [[m11, m12], [m12, m22]]
 
     def inverse_inertia(self, th: Sequence[float]) -> list[list[float]]:
         """Return M(theta)^-1 (closed-form 2x2 inverse)."""
-        (a, b), (_, d) = self.inertia(th)
+        a, b, d, _, _ = self.terms(th, _AT_REST)
         det = a * d - b * b
         return [[d / det, -b / det], [-b / det, a / det]]
 
     def bias(self, th: Sequence[float], w: Sequence[float]) -> list[float]:
         """Return V(theta, w) + G(theta) (N m)."""
-        m1, m2, l1, l2, g = self.m1, self.m2, self.l1, self.l2, self.g
-        h = m2 * l1 * l2 * math.sin(th[1])
-        c12 = math.cos(th[0] + th[1])
-        g2 = m2 * l2 * g * c12
-        v1 = -h * w[1] * w[1] - 2.0 * h * w[0] * w[1]
-        v2 = h * w[0] * w[0]
-        return [v1 + g2 + (m1 + m2) * l1 * g * math.cos(th[0]), v2 + g2]
+        _, _, _, b1, b2 = self.terms(th, w)
+        return [b1, b2]
 
 
 def make_dynamics(params: Mapping[str, Any], n: int) -> MassDynamics | ArmDynamics:

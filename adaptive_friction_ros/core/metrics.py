@@ -1,5 +1,5 @@
 """
-Run metrics: the ``metrics.json`` object of DESIGN.md, computed from a :class:`Trace`.
+Run metrics: the ``metrics.json`` object of docs/CONTRACTS.md, computed from a :class:`Trace`.
 
 Per joint (arrays in ``joints`` order), with e = x - xd:
 

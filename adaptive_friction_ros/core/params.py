@@ -1,78 +1,49 @@
 """
 Parameter tables of every node, shared by the ROS nodes and the offline simulator.
 
-Each node section (``plant``, ``reference``, ``estimator``, ``controller``) is a tuple of
-:class:`ParamSpec`.  The ROS nodes declare exactly these parameters (with descriptions and
-ranges); the scenario loader validates YAML files against them; ``simulate --set`` uses
-them to parse overrides.  Per-joint parameters are arrays with one entry per joint; a
-single value is broadcast to every joint when a section is validated.
+Each node section (``plant``, ``reference``, ``estimator``, ``controller``, ``recorder``) is
+a tuple of :class:`~adaptive_friction_ros.core.paramspec.ParamSpec`.  The ROS nodes declare
+exactly these parameters (with descriptions and ranges) and refuse any other; the scenario
+loader validates YAML files against them; ``simulate --set`` uses them to parse overrides;
+docs/PARAMETERS.md is generated from them.  Per-joint parameters are arrays with one entry
+per joint; a single value is broadcast to every joint when a section is validated.
+
+The first four sections hold the closed loop's laws and models (:data:`LOOP_SECTIONS`, the
+sections of a scenario file) followed by the parameters of the running node (timing mode,
+start-up, watchdogs); the recorder has only node parameters.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import replace
 import math
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
+
+from adaptive_friction_ros.core.node_params import (CONTROLLER_NODE, ESTIMATOR_NODE,
+                                                    PLANT_NODE, RECORDER, REFERENCE_NODE)
+from adaptive_friction_ros.core.paramspec import ParameterError, ParamSpec, validate_value
 
 __all__ = [
-    'ParamSpec', 'ParameterError', 'SECTIONS', 'validate_section', 'validate_value',
-    'spec_for', 'parse_override',
+    'ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
+    'validate_value', 'check_section', 'spec_for', 'parse_override',
 ]
 
 
-class ParameterError(ValueError):
-    """A parameter value is missing, of the wrong type or out of range."""
-
-    def __init__(self, key: str, reason: str) -> None:
-        super().__init__(f'{key}: {reason}')
-        self.key = key
-        self.reason = reason
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """
-    One parameter: name, default, description and admissible values.
-
-    ``kind`` is one of ``float``, ``int``, ``bool``, ``str``, ``float[]``, ``str[]``.
-    ``per_joint`` arrays are broadcast from a single value to the number of joints.
-    ``minimum``/``maximum`` bound every element (inclusive); ``choices`` lists the
-    admissible strings.  ``positive`` excludes zero from a range that starts at 0.
-    """
-
-    name: str
-    kind: str
-    default: Any
-    description: str
-    minimum: float | None = None
-    maximum: float | None = None
-    choices: tuple[str, ...] | None = None
-    per_joint: bool = False
-    positive: bool = False
-
-    def range_text(self) -> str:
-        """Human-readable admissible range, for descriptors and error messages."""
-        if self.choices:
-            return 'one of ' + ', '.join(self.choices)
-        if self.minimum is None and self.maximum is None:
-            return ''
-        lo = '(' if self.positive else '['
-        lo_v = '-inf' if self.minimum is None else f'{self.minimum:g}'
-        hi_v = 'inf' if self.maximum is None else f'{self.maximum:g}'
-        return f'{lo}{lo_v}, {hi_v}]'
-
-
-_JOINTS = ParamSpec('joints', 'str[]', ['joint1'], 'Joint names, in the order of every array.')
+_JOINTS = ParamSpec('joints', 'str[]', ['joint1'], 'Joint names, in the order of every array.',
+                    read_only=True)
 _RATE = ParamSpec('rate_hz', 'float', 1000.0,
-                  'Step rate in Hz; the control period is 1/rate_hz.', 1.0, 100000.0)
+                  'Step rate in Hz; the control period is 1/rate_hz.', 1.0, 100000.0,
+                  read_only=True)
 _MODEL = ParamSpec('model', 'str', 'single_mass', 'Plant model.',
                    choices=('single_mass', 'two_link'))
 _MASS = ParamSpec('mass', 'float', 1.0, 'Moving mass m of the single-mass model, kg.',
                   0.0, 1e6, positive=True)
 _LINK_MASSES = ParamSpec('link_masses', 'float[]', [2.0, 1.0],
-                         'Two-link arm link masses m1, m2, kg.', 0.0, 1e6, positive=True)
+                         'Two-link arm link masses m1, m2, kg.', 0.0, 1e6, positive=True,
+                         length=2)
 _LINK_LENGTHS = ParamSpec('link_lengths', 'float[]', [2.0, 1.0],
-                          'Two-link arm link lengths l1, l2, m.', 0.0, 1e3, positive=True)
+                          'Two-link arm link lengths l1, l2, m.', 0.0, 1e3, positive=True,
+                          length=2)
 _GRAVITY = ParamSpec('gravity', 'float', 9.81, 'Gravity acceleration, m/s^2.', 0.0, 100.0)
 _SIGN = ParamSpec('sign_mode', 'str', 'intent',
                   'Compensation direction at rest: intent = sign of the feedback push '
@@ -91,7 +62,8 @@ PLANT: tuple[ParamSpec, ...] = (
               'position_periodic (kc + sum b_i sin(2 pi i x / L), Fig. 8).',
               choices=('constant', 'time_periodic', 'position_periodic')),
     ParamSpec('kc_time_amplitudes', 'float[]', [5.0, 25.0],
-              'time_periodic: amplitude a before and after kc_time_switch, N.', 0.0, 1e6),
+              'time_periodic: amplitude a before and after kc_time_switch, N.', 0.0, 1e6,
+              length=2),
     ParamSpec('kc_time_switch', 'float', 4.0,
               'time_periodic: time at which the second amplitude applies, s.', 0.0, 1e9),
     ParamSpec('kc_time_omega', 'float', math.pi,
@@ -116,7 +88,8 @@ PLANT: tuple[ParamSpec, ...] = (
               per_joint=True),
     ParamSpec('substeps', 'int', 10,
               'Integration substeps per step for the arm and the varying-friction laws '
-              '(the constant-kc single mass is integrated in closed form).', 1, 10000),
+              '(midpoint rule, second order in kc(t) and kc(x); the constant-kc single mass '
+              'is integrated in closed form).', 1, 10000),
 )
 
 REFERENCE: tuple[ParamSpec, ...] = (
@@ -131,8 +104,23 @@ REFERENCE: tuple[ParamSpec, ...] = (
               -1e6, 1e6, per_joint=True),
 )
 
+_COMMAND_LIMIT = ParamSpec('effort_limit', 'float[]', [0.0],
+                           'Command saturation |u| <= limit per joint; 0 = no limit.', 0.0, 1e9,
+                           per_joint=True)
+# the estimator knows the controller's limit for anti-windup (a scenario that does not set
+# it in the estimator section gives it the controller's)
+_ESTIMATOR_LIMIT = replace(
+    _COMMAND_LIMIT, description='The command saturation of the controller (its effort_limit): '
+    'while the applied effort is at it, the periodic, state_periodic and gradient laws do not '
+    'learn (anti-windup); 0 = no limit.')
+# the controller's alpha: the section-4 estimators take their intent sign from the
+# sliding-surface push, so they need the controller's alpha, lambda and mass
+_ALPHA = ParamSpec('alpha', 'float', 10.0, 'sliding_surface: surface gain alpha, 1/s.', 0.0, 1e6,
+                   positive=True)
+
 ESTIMATOR: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY, _SIGN, _LAMBDA,
+    _ALPHA, _ESTIMATOR_LIMIT,
     ParamSpec('law', 'str', 'lyapunov',
               'Estimator: lyapunov (khat = z - g(|v|)), periodic (khat(t) = khat(t-T) - P s E), '
               'state_periodic (memory over position), gradient (constant-parameter baseline), '
@@ -148,23 +136,36 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('coupled', 'bool', True,
               "lyapunov, two_link: use the coupled form z' = D S (a0 - M^-1 S khat); false = "
               'naive per-joint scalar law (biased, for comparison).'),
-    ParamSpec('stuck_learning', 'str', 'both',
-              'lyapunov: the update while a joint is stuck, with the intent sign: both = '
-              'EQUATIONS.md (khat moves towards the held effort either way); raise_only = only '
-              'upwards (stuck says kc >= |held effort|, never less), which keeps khat from '
-              'dipping at reversals when the command lags the state (realtime, hardware).',
+    ParamSpec('stuck_learning', 'str', 'raise_only',
+              'lyapunov: the update while a joint is stuck, with the intent sign: raise_only = '
+              'only upwards (sticking proves kc >= |held effort|, never less), which keeps '
+              'khat from dipping at reversals when the command lags the state (realtime, '
+              'hardware) and is bit-identical to both on the single-mass paper scenarios in '
+              'lockstep; both = EQUATIONS.md section 2 literally (khat moves towards the held '
+              'effort either way).',
               choices=('both', 'raise_only')),
     ParamSpec('khat_initial', 'float[]', [0.0], 'Initial (fixed: constant) estimate per joint.',
               0.0, 1e9, per_joint=True),
-    ParamSpec('khat_max', 'float[]', [1e4], 'Projection bound: khat is kept in [0, khat_max].',
-              0.0, 1e9, per_joint=True, positive=True),
+    ParamSpec('khat_max', 'float[]', [1e4],
+              'Projection bound: lyapunov and gradient keep khat in [0, khat_max]; the periodic '
+              'laws only with memory_projection.', 0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('period_T', 'float', 2.0, 'periodic: period T of kc(t), s.', 0.0, 1e6,
               positive=True),
     ParamSpec('gain_P', 'float', 100.0,
               'periodic, state_periodic: learning gain P (keep P dt small).', 0.0, 1e6,
               positive=True),
     ParamSpec('memory_filter', 'bool', False,
-              'periodic: smooth the memory with a [1/4 1/2 1/4] filter (needed for large P dt).'),
+              'periodic: smooth the memory with a [1/4 1/2 1/4] filter (needed for large P dt, '
+              'and for long runs: it damps the cell-to-cell errors E cannot see, which the '
+              'plain law lets drift; fig6 over 300 s: RMS e [285, 300] 3e-6 with, 2.5e-2 '
+              'without).'),
+    ParamSpec('memory_projection', 'bool', False,
+              'periodic, state_periodic: clip the stored estimate to [0, khat_max]. Off (the '
+              'default) is the exact law of EQUATIONS.md section 4, whose Delta V argument '
+              'needs the exact update (khat may dip below 0 at reversals). On bounds a '
+              'drifting memory in long runs without memory_filter (fig6 over 300 s: RMS e '
+              '[285, 300] 9e-4 vs 2.5e-2) at a cost in short ones (fig6 RMS e [15, 30] 1.8e-4 '
+              'vs 1.5e-4).'),
     ParamSpec('cell_size', 'float', 0.005, 'state_periodic: width of a position cell, m.',
               0.0, 1e3, positive=True),
     ParamSpec('position_period', 'float', 1.0,
@@ -189,23 +190,33 @@ CONTROLLER: tuple[ParamSpec, ...] = (
               0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('g2', 'float[]', [20.0], 'feedback_linearization: velocity gain per joint.',
               0.0, 1e9, per_joint=True, positive=True),
-    ParamSpec('alpha', 'float', 10.0, 'sliding_surface: surface gain alpha, 1/s.', 0.0, 1e6,
-              positive=True),
+    _ALPHA,
     ParamSpec('kp', 'float[]', [200.0], 'computed_torque: position gain Kp per joint.',
               0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('kv', 'float[]', [20.0], 'computed_torque: velocity gain Kv per joint.',
               0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('compensate', 'bool', True, 'Add the friction feed-forward khat s.'),
-    ParamSpec('effort_limit', 'float[]', [0.0],
-              'Command saturation |u| <= limit per joint; 0 = no limit.', 0.0, 1e9,
-              per_joint=True),
+    _COMMAND_LIMIT,
 )
 
-SECTIONS: dict[str, tuple[ParamSpec, ...]] = {
-    'plant': PLANT, 'reference': REFERENCE, 'estimator': ESTIMATOR, 'controller': CONTROLLER,
-}
 
-_FIXED_LENGTH = {'link_masses': 2, 'link_lengths': 2, 'kc_time_amplitudes': 2}
+def _fixed(specs: tuple[ParamSpec, ...], *names: str) -> tuple[ParamSpec, ...]:
+    """Return ``specs`` with the parameters ``names`` read-only (fixed for the node's life)."""
+    return tuple(replace(s, read_only=True) if s.name in names else s for s in specs)
+
+
+#: The sections of a scenario file: the closed loop's laws and models.
+LOOP_SECTIONS = ('plant', 'reference', 'estimator', 'controller')
+
+#: Every node's parameters.  The plant's model is its physics, fixed for a run; the
+#: estimator and controller may switch models at run time (checked by check_section).
+SECTIONS: dict[str, tuple[ParamSpec, ...]] = {
+    'plant': _fixed(PLANT, 'model') + PLANT_NODE,
+    'reference': REFERENCE + REFERENCE_NODE,
+    'estimator': ESTIMATOR + ESTIMATOR_NODE,
+    'controller': CONTROLLER + CONTROLLER_NODE,
+    'recorder': RECORDER,
+}
 
 
 def spec_for(section: str, name: str) -> ParamSpec:
@@ -217,71 +228,6 @@ def spec_for(section: str, name: str) -> ParamSpec:
             return spec
     known = ', '.join(s.name for s in SECTIONS[section])
     raise ParameterError(f'{section}.{name}', f'unknown parameter; known: {known}')
-
-
-def _number(key: str, value: Any, spec: ParamSpec) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(key, f'expected a number, got {value!r}')
-    x = float(value)
-    if math.isnan(x):
-        raise ParameterError(key, 'NaN is not allowed')
-    if spec.minimum is not None and x < spec.minimum:
-        raise ParameterError(key, f'{x:g} is below the range {spec.range_text()}')
-    if spec.positive and x <= 0.0 and spec.minimum == 0.0:
-        raise ParameterError(key, f'must be > 0 (range {spec.range_text()})')
-    if spec.maximum is not None and x > spec.maximum:
-        raise ParameterError(key, f'{x:g} is above the range {spec.range_text()}')
-    return x
-
-
-def _string(key: str, value: Any, spec: ParamSpec) -> str:
-    if not isinstance(value, str):
-        raise ParameterError(key, f'expected a string, got {value!r}')
-    if spec.choices and value not in spec.choices:
-        raise ParameterError(key, f'{value!r} is not {spec.range_text()}')
-    return value
-
-
-def validate_value(spec: ParamSpec, value: Any, *, key: str | None = None,
-                   n_joints: int | None = None) -> Any:
-    """
-    Check and normalise one value against its spec; return the normalised value.
-
-    Arrays come back as lists; per-joint arrays given as one value are broadcast to
-    ``n_joints`` entries when it is known.
-    """
-    key = key or spec.name
-    if spec.kind == 'float':
-        return _number(key, value, spec)
-    if spec.kind == 'int':
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise ParameterError(key, f'expected an integer, got {value!r}')
-        return int(_number(key, value, spec))
-    if spec.kind == 'bool':
-        if not isinstance(value, bool):
-            raise ParameterError(key, f'expected true or false, got {value!r}')
-        return value
-    if spec.kind == 'str':
-        return _string(key, value, spec)
-    if spec.kind in ('float[]', 'str[]'):
-        items = list(value) if isinstance(value, (list, tuple)) else [value]
-        if not items:
-            raise ParameterError(key, 'must not be empty')
-        check = _number if spec.kind == 'float[]' else _string
-        out = [check(f'{key}[{i}]', v, spec) for i, v in enumerate(items)]
-        want = _FIXED_LENGTH.get(spec.name)
-        if spec.per_joint and n_joints is not None:
-            if len(out) == 1 and n_joints > 1:
-                out = out * n_joints
-            elif len(out) != n_joints:
-                raise ParameterError(key, f'has {len(out)} entries for {n_joints} joints')
-        elif want is not None and len(out) != want:
-            raise ParameterError(key, f'needs exactly {want} entries, got {len(out)}')
-        return out
-    raise AssertionError(f'unknown kind {spec.kind}')  # pragma: no cover
 
 
 def validate_section(section: str, values: Mapping[str, Any], *,
@@ -297,17 +243,37 @@ def validate_section(section: str, values: Mapping[str, Any], *,
     for key in values:
         if key not in names:
             spec_for(section, key)  # raises with the list of known names
-    joints = validate_value(specs[0], values.get('joints', specs[0].default),
-                            key=f'{section}.joints')
-    if len(set(joints)) != len(joints):
-        raise ParameterError(f'{section}.joints', 'joint names must be unique')
-    n = len(joints) if n_joints is None else n_joints
+    n = n_joints
+    if 'joints' in names:
+        joints = validate_value(_JOINTS, values.get('joints', _JOINTS.default),
+                                key=f'{section}.joints')
+        if len(set(joints)) != len(joints):
+            raise ParameterError(f'{section}.joints', 'joint names must be unique')
+        n = len(joints) if n_joints is None else n_joints
     out: dict[str, Any] = {}
     for spec in specs:
         raw = values.get(spec.name, spec.default)
         out[spec.name] = validate_value(spec, raw, key=f'{section}.{spec.name}', n_joints=n)
-    out['joints'] = joints
     return out
+
+
+def check_section(section: str, values: Mapping[str, Any]) -> None:
+    """
+    Apply the cross-parameter rules of one validated section (raise :class:`ParameterError`).
+
+    These are the rules the core objects would otherwise refuse at construction; the
+    scenario loader and a node's run-time parameter change apply the same ones.
+    """
+    model = values.get('model')
+    if model == 'two_link' and len(values['joints']) != 2:
+        raise ParameterError(f'{section}.model',
+                             f'two_link needs exactly 2 joints, got {len(values["joints"])}')
+    if section == 'estimator' and values['law'] == 'state_periodic' \
+            and values['position_period'] <= 0.0 \
+            and values['position_max'] <= values['position_min']:
+        raise ParameterError('estimator.position_max',
+                             f'{values["position_max"]:g} must be above position_min '
+                             f'{values["position_min"]:g}')
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
@@ -342,10 +308,3 @@ def _float_or_text(text: str) -> float | str:
         return float(text)
     except ValueError:
         return text
-
-
-def as_sequence(values: Sequence[float] | float) -> list[float]:
-    """Return ``values`` as a list of floats."""
-    if isinstance(values, (int, float)):
-        return [float(values)]
-    return [float(v) for v in values]

@@ -24,8 +24,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from adaptive_friction_ros.core.params import (
-    ParameterError, ParamSpec, parse_override, SECTIONS, spec_for, validate_section,
-    validate_value)
+    check_section, LOOP_SECTIONS, ParameterError, ParamSpec, parse_override, SECTIONS,
+    spec_for, validate_section, validate_value)
 from adaptive_friction_ros.core.timebase import period_ns
 import yaml
 
@@ -121,13 +121,43 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def _section(data: Mapping[str, Any], name: str, path: Path) -> dict[str, Any]:
-    node = data.get(name)
-    if node is None:
-        return {}
-    if not isinstance(node, dict) or not isinstance(node.get('ros__parameters', {}), dict):
-        raise ScenarioError(f'{path}: section {name!r} must hold ros__parameters')
-    return dict(node.get('ros__parameters') or {})
+#: The ways a params file can name the node of a section: ``plant``, ``/plant`` and
+#: ``/**/plant`` (any namespace, what the shipped scenario files use).  ``/**`` applies to
+#: every node.
+def _section_keys(name: str) -> tuple[str, ...]:
+    return (name, '/' + name, '/**/' + name, '/**')
+
+
+def _sections(data: Mapping[str, Any], path: Path,
+              names: Iterable[str]) -> dict[str, dict[str, Any]]:
+    """Return section -> ros__parameters of a params file; refuse unknown keys, naming ``path``."""
+    known = {key for name in names for key in _section_keys(name)} | \
+        {key for name in ('launcher',) for key in _section_keys(name)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ScenarioError(f'{path}: unknown section(s) {", ".join(unknown)}; known: '
+                            f'launcher, {", ".join(names)} (also as /NAME or /**/NAME)')
+    out: dict[str, dict[str, Any]] = {}
+    for name in list(names) + ['launcher']:
+        values: dict[str, Any] = {}
+        for key in _section_keys(name)[::-1]:       # the most specific key wins
+            node = data.get(key)
+            if node is None:
+                continue
+            if not isinstance(node, dict) or \
+                    not isinstance(node.get('ros__parameters', {}), dict):
+                raise ScenarioError(f'{path}: section {key!r} must hold ros__parameters')
+            values.update(node.get('ros__parameters') or {})
+        if name in SECTIONS:
+            specs = {spec.name for spec in SECTIONS[name]}
+            for key in values:
+                if key not in specs:
+                    try:
+                        spec_for(name, key)
+                    except ParameterError as exc:
+                        raise ScenarioError(f'{path}: {exc}') from None
+        out[name] = values
+    return out
 
 
 def _check_required(raw: Mapping[str, dict[str, Any]]) -> None:
@@ -154,6 +184,20 @@ def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
         raise ParameterError('estimator.position_max',
                              f'{est["position_max"]:g} must be above position_min '
                              f'{est["position_min"]:g}')
+    # the section-4 laws learn in the direction the sliding-surface controller compensates
+    # in (its intent sign at rest): they need that controller, with its alpha, lambda and mass
+    if est['law'] in ('periodic', 'state_periodic', 'gradient'):
+        ctl = params['controller']
+        if ctl['law'] != 'sliding_surface':
+            raise ParameterError('controller.law',
+                                 f"estimator law {est['law']} needs sliding_surface (it "
+                                 f"learns in that law's direction s), got {ctl['law']}")
+        for key in ('alpha', 'lambda', 'mass'):
+            if est[key] != ctl[key]:
+                raise ParameterError(f'estimator.{key}',
+                                     f'{est[key]:g} differs from controller.{key} '
+                                     f'{ctl[key]:g}; the {est["law"]} law needs the '
+                                     "controller's")
 
 
 def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
@@ -172,42 +216,54 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
         else scenario_file(text)
     if not path.is_file():
         raise ScenarioError(f'{path}: no such scenario file')
-    data = _read_yaml(path)
-    unknown = set(data) - set(SECTIONS) - {'launcher', 'recorder', '/**'}
-    if unknown:
-        raise ScenarioError(f'{path}: unknown section(s) {", ".join(sorted(unknown))}; '
-                            f'known: launcher, {", ".join(SECTIONS)}')
-    raw = {name: _section(data, name, path) for name in SECTIONS}
-    launcher = _section(data, 'launcher', path)
-    for extra in extra_files:
-        more = _read_yaml(Path(extra))
-        for name in SECTIONS:
-            raw[name].update(_section(more, name, Path(extra)))
-        launcher.update(_section(more, 'launcher', Path(extra)))
+    sections = LOOP_SECTIONS
+    readable = sections + ('recorder',)   # a recorder section is checked, then left to it
+    raw = _sections(_read_yaml(path), path, readable)
+    origin = {(name, key): path for name in raw for key in raw[name]}
+    for extra in map(Path, extra_files):
+        if not extra.is_file():
+            raise ScenarioError(f'{extra}: no such params file')
+        for name, values in _sections(_read_yaml(extra), extra, readable).items():
+            raw[name].update(values)
+            origin.update({(name, key): extra for key in values})
+    launcher = raw.pop('launcher')
+    raw.pop('recorder')
     try:
         _check_required(raw)
         for item in overrides:
             section, key, value = parse_override(item)
+            if section not in sections:
+                raise ParameterError(f'{section}.{key}', 'not a parameter of a scenario; '
+                                     f'sections: {", ".join(sections)}')
             raw[section][key] = value
+            origin[(section, key)] = None
         if dt is not None:
             if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
                 raise ParameterError('dt', f'must be a positive number of seconds, got {dt!r}')
-            for section in ('plant', 'reference', 'estimator', 'controller'):
+            for section in sections:
                 raw[section]['rate_hz'] = 1.0 / dt
+                origin[(section, 'rate_hz')] = None
+        # the estimator's anti-windup limit is the controller's unless the file says otherwise
+        raw['estimator'].setdefault('effort_limit', raw['controller'].get(
+            'effort_limit', spec_for('controller', 'effort_limit').default))
         joints = raw['plant'].get('joints', spec_for('plant', 'joints').default)
         params = {}
-        for section in SECTIONS:
+        for section in sections:
             raw[section].setdefault('joints', joints)
             params[section] = validate_section(section, raw[section])
             if params[section]['joints'] != params['plant']['joints']:
                 raise ParameterError(f'{section}.joints',
                                      f'{params[section]["joints"]} differ from plant.joints '
                                      f'{params["plant"]["joints"]}')
+            check_section(section, params[section])
         _check_consistency(params)
         dur = duration if duration is not None else launcher.get('duration', 10.0)
         dur = validate_value(_DURATION, dur, key='duration')
     except ParameterError as exc:
-        raise ScenarioError(f'{path.name}: {exc}') from None
+        section, _, key = exc.key.partition('.')
+        source = origin.get((section, key.split('[')[0]), path)
+        where = source.name if source is not None else 'override'
+        raise ScenarioError(f'{where}: {exc}') from None
     rates = {s: params[s]['rate_hz'] for s in ('plant', 'controller', 'estimator', 'reference')}
     if len({period_ns(r) for r in rates.values()}) != 1:
         raise ScenarioError(f'{path.name}: rate_hz differs between nodes {rates}; a closed-loop '

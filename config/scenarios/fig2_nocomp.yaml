@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Fig. 2: square wave A=1, kc=50, no friction compensation (khat = 0)',
     duration: 10.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -12,7 +12,7 @@ plant:
     kc: [50.0]
     friction_law: constant
     effort_limit: [0.0]
-reference:
+/**/reference:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -20,13 +20,13 @@ reference:
     amplitude: [1.0]
     period: [2.0]
     offset: [0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
     law: fixed
     khat_initial: [0.0]
-controller:
+/**/controller:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0

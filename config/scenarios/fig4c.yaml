@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Fig. 4c/d: Friedland-Park estimator k=10 mu=2, kc=50, square wave A=0.1
       (stays stuck)', duration: 10.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -12,7 +12,7 @@ plant:
     kc: [50.0]
     friction_law: constant
     effort_limit: [0.0]
-reference:
+/**/reference:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -20,7 +20,7 @@ reference:
     amplitude: [0.1]
     period: [2.0]
     offset: [0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -33,7 +33,7 @@ estimator:
     sign_mode: intent
     khat_initial: [0.0]
     khat_max: [10000.0]
-controller:
+/**/controller:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0

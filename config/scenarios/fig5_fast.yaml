@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Two-link arm, coupled exponential estimator with k1 = 150 (fast convergence)',
     duration: 10.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: &id001 [joint1, joint2]
     rate_hz: 1000.0
@@ -15,7 +15,7 @@ plant:
     link_masses: &id002 [2.0, 1.0]
     link_lengths: &id003 [2.0, 1.0]
     gravity: 9.81
-reference:
+/**/reference:
   ros__parameters:
     joints: *id001
     rate_hz: 1000.0
@@ -23,7 +23,7 @@ reference:
     amplitude: [1.0, 5.0]
     period: [2.0, 2.0]
     offset: [0.0, 0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: *id001
     rate_hz: 1000.0
@@ -39,7 +39,7 @@ estimator:
     link_masses: *id002
     link_lengths: *id003
     gravity: 9.81
-controller:
+/**/controller:
   ros__parameters:
     joints: *id001
     rate_hz: 1000.0

@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Fig. 5: two-link arm, computed torque without friction compensation',
     duration: 10.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: &id001 [joint1, joint2]
     rate_hz: 1000.0
@@ -15,7 +15,7 @@ plant:
     link_masses: &id002 [2.0, 1.0]
     link_lengths: &id003 [2.0, 1.0]
     gravity: 9.81
-reference:
+/**/reference:
   ros__parameters:
     joints: *id001
     rate_hz: 1000.0
@@ -23,13 +23,13 @@ reference:
     amplitude: [1.0, 5.0]
     period: [2.0, 2.0]
     offset: [0.0, 0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: *id001
     rate_hz: 1000.0
     law: fixed
     khat_initial: [0.0, 0.0]
-controller:
+/**/controller:
   ros__parameters:
     joints: *id001
     rate_hz: 1000.0

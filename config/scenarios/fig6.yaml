@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Fig. 6: periodic adaptive law P=100, T=2 s, kc(t) = 50 + 5 sin(pi t)
       (t <= 4), 50 + 25 sin(pi t)', duration: 30.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -16,7 +16,7 @@ plant:
     kc_time_switch: 4.0
     kc_time_omega: 3.141592653589793
     substeps: 10
-reference:
+/**/reference:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -24,18 +24,19 @@ reference:
     amplitude: [1.0]
     period: [2.0]
     offset: [0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
     law: periodic
+    alpha: 10.0
     lambda: 10.0
     period_T: 2.0
     gain_P: 100.0
     memory_filter: false
     sign_mode: intent
     khat_max: [10000.0]
-controller:
+/**/controller:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0

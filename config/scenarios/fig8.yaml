@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Fig. 8: state-periodic law (table over x mod 1) P=100, kc(x) = 50 +
       5 sin 2pi x + 2 sin 4pi x + sin 6pi x', duration: 30.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -15,7 +15,7 @@ plant:
     kc_position_harmonics: [5.0, 2.0, 1.0]
     kc_position_period: 1.0
     substeps: 10
-reference:
+/**/reference:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -23,18 +23,19 @@ reference:
     amplitude: [1.0]
     period: [2.0]
     offset: [0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
     law: state_periodic
+    alpha: 10.0
     lambda: 10.0
     gain_P: 100.0
     cell_size: 0.005
     position_period: 1.0
     sign_mode: intent
     khat_max: [10000.0]
-controller:
+/**/controller:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0

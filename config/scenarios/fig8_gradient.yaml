@@ -3,7 +3,7 @@
 launcher:
   ros__parameters: {description: 'Fig. 8 baseline: constant-parameter gradient law on the same kc(x)',
     duration: 30.0}
-plant:
+/**/plant:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -15,7 +15,7 @@ plant:
     kc_position_harmonics: [5.0, 2.0, 1.0]
     kc_position_period: 1.0
     substeps: 10
-reference:
+/**/reference:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
@@ -23,17 +23,18 @@ reference:
     amplitude: [1.0]
     period: [2.0]
     offset: [0.0]
-estimator:
+/**/estimator:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0
     law: gradient
+    alpha: 10.0
     lambda: 10.0
     gradient_gain: 100.0
     sign_mode: intent
     khat_initial: [0.0]
     khat_max: [10000.0]
-controller:
+/**/controller:
   ros__parameters:
     joints: [joint1]
     rate_hz: 1000.0

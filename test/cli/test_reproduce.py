@@ -14,7 +14,7 @@ import pytest
 
 @pytest.fixture(scope='module')
 def all_runs():
-    """Every DESIGN.md scenario at the default 1 ms step (shared with test/core)."""
+    """Every scenario of docs/CONTRACTS.md at the default 1 ms step (shared with test/core)."""
     return {name: offline_run(name) for name in reproduction.SCENARIOS}
 
 

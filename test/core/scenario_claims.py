@@ -79,11 +79,17 @@ def arm_fast(dt):
 
 
 def periodic(name, baseline, dt):
-    """RMS error over [15, 30] s below 1e-3 and at least 5x below the gradient baseline."""
+    """
+    RMS error over [15, 30] s within 5 % of EQUATIONS.md 5 and 5x below the gradient law.
+
+    The bound is 5 % above the expected 1.5e-4 (fig6) and 2.4e-4 (fig8); a finer step only
+    lowers the error, so the same bound holds at dt = 1e-4.
+    """
     ours = window_rms(run(name, dt)[0], 15.0, 30.0)[0]
     base = window_rms(run(baseline, dt)[0], 15.0, 30.0)[0]
+    bound = 1.05 * {'fig6': 1.5e-4, 'fig8': 2.4e-4}[name]
     return {'rms': ours, 'rms_gradient': base, 'factor': base / ours}, \
-        ours < 1e-3 and base >= 5.0 * ours
+        ours < bound and base >= 5.0 * ours
 
 
 CLAIMS = {

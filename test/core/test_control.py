@@ -101,3 +101,29 @@ def test_arm_dynamics_inverse_and_symmetry():
     # G at th = 0 (links horizontal): (m1 + m2) l1 g + m2 l2 g, m2 l2 g
     assert dyn.bias([0.0, 0.0], [0.0, 0.0]) == [pytest.approx(6 * 9.81 + 9.81),
                                                 pytest.approx(9.81)]
+
+
+def test_sliding_push_is_the_one_home_of_the_feedback():
+    """The sliding-surface push is core.sliding.sliding_push bit for bit (estimators use it)."""
+    from adaptive_friction_ros.core.sliding import sliding_error, sliding_push
+
+    m, alpha, lam = 2.0, 7.0, 11.0
+    c = _ctrl(law='sliding_surface', mass=m, alpha=alpha, **{'lambda': lam})
+    x, v, xd, vd, ad = 0.3, -0.7, 0.5, 1.1, -2.0
+    u, push = c.feedback([x], [v], ([xd], [vd], [ad]))
+    assert u[0] == push[0] == sliding_push(x, v, xd, vd, ad, alpha=alpha, lam=lam, mass=m)
+    ev, ex = v - vd, x - xd
+    assert sliding_error(x, v, xd, vd, lam) == pytest.approx(ev + lam * ex, rel=1e-15)
+    assert push[0] == pytest.approx(m * (-alpha * (ev + lam * ex) - lam * ev + ad), rel=1e-14)
+
+
+def test_controller_reports_its_compensation_direction():
+    """``direction`` is the s of the last compute: sgn(v) moving, sgn(push) at rest."""
+    c = _ctrl(law='sliding_surface', alpha=10.0, **{'lambda': 10.0})
+    ref = ([0.1], [0.0], [0.0])
+    c.compute(x=[0.0], v=[-0.2], ref=ref, khat=[5.0])
+    assert c.direction == [-1.0]
+    u = c.compute(x=[0.0], v=[0.0], ref=ref, khat=[5.0])    # push = 10 (x below xd)
+    assert c.direction == [1.0] and u == [pytest.approx(15.0)]
+    c.compute(x=[0.1], v=[0.0], ref=ref, khat=[5.0])        # on target: no push, s = 0
+    assert c.direction == [0.0]

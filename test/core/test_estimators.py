@@ -8,9 +8,10 @@ import random
 from adaptive_friction_ros.core import estimators as est_mod
 from adaptive_friction_ros.core.estimators import (
     FixedEstimate, GradientLaw, LyapunovEstimator, make_estimator, PeriodicAdaptiveLaw,
-    sliding_error, StatePeriodicLaw)
+    StatePeriodicLaw)
 from adaptive_friction_ros.core.params import validate_section
 from adaptive_friction_ros.core.shaping import make_shaping
+from adaptive_friction_ros.core.sliding import sliding_error
 import pytest
 from sim_plant.models import make_plant
 
@@ -137,8 +138,9 @@ def test_intent_sign_learns_while_stuck():
 
 def test_raise_only_stuck_learning_never_lowers_the_estimate():
     """Sticking proves kc >= |u|: raise_only learns upwards as `both` does, never down."""
-    both = _lyapunov(khat_initial=[30.0])
-    raise_only = _lyapunov(khat_initial=[30.0], stuck_learning='raise_only')
+    both = _lyapunov(khat_initial=[30.0], stuck_learning='both')
+    raise_only = _lyapunov(khat_initial=[30.0])          # the default
+    assert raise_only.raise_only and not both.raise_only
     for est in (both, raise_only):
         _feed(est, 0.0, 0.0, 0.0, 0.0)
     k_both = k_raise = 30.0
@@ -153,7 +155,7 @@ def test_raise_only_stuck_learning_never_lowers_the_estimate():
             assert k_raise == before
     assert k_both < k_raise    # `both` was pulled down while |u| < khat
     # moving steps are unaffected (the recursion of EQUATIONS.md)
-    a = _lyapunov(khat_initial=[30.0])
+    a = _lyapunov(khat_initial=[30.0], stuck_learning='both')
     b = _lyapunov(khat_initial=[30.0], stuck_learning='raise_only')
     for est in (a, b):
         _feed(est, 0.0, 0.0, 0.2, 0.0)
@@ -333,6 +335,62 @@ def test_arm_coupled_estimator_error_dynamics():
         assert abs(diagonal_only - de) > 100 * 1e-4 * abs(de)
 
 
+# -- coupled arm: a joint that stops or reverses holds every joint it is coupled to --------
+
+def _arm_estimator(khat=(300.0, 40.0)):
+    return make_estimator(_section(n=2, law='lyapunov', model='two_link', coupled=True,
+                                   shape=['exponential', 'exponential'], k=[10.0, 100.0],
+                                   mu=[1.0, 1.0], khat_initial=list(khat)))
+
+
+@pytest.mark.parametrize('w0,w1', [
+    ([0.3, 0.5], [0.0, 0.52]),        # joint 1 stops while joint 2 moves on
+    ([0.3, 0.5], [-0.01, 0.52]),      # joint 1 reverses inside the step
+    ([0.3, 0.5], [0.31, 0.0]),        # joint 2 stops while joint 1 moves on
+    ([-0.005, 0.0], [0.0, 0.013]),    # issue 9: joint 1 stops as joint 2 breaks away
+])
+def test_coupled_arm_holds_both_joints_when_one_stops_or_reverses(w0, w1):
+    """
+    The recursion e' = -D S M^-1 S e needs S (every joint's direction) valid over the step.
+
+    On a step where one joint stops or reverses, its sgn(v) is not valid over the step and
+    (M^-1)_12 != 0 couples it into the other joint's prediction: both estimates are held.
+    """
+    est = _arm_estimator()
+    th, tau = [0.3, -0.4], [700.0, -50.0]
+    est.update(t=0.0, dt=0.0, x=th, v=w0, u=tau, ref=None)
+    assert est.update(t=DT, dt=DT, x=th, v=w1, u=tau, ref=None) == [300.0, 40.0]
+
+
+def test_coupled_arm_updates_both_joints_when_both_move_on():
+    """The control case of the hold test: the same step without a stop changes both."""
+    est = _arm_estimator()
+    th, tau = [0.3, -0.4], [700.0, -50.0]
+    est.update(t=0.0, dt=0.0, x=th, v=[0.3, 0.5], u=tau, ref=None)
+    khat = est.update(t=DT, dt=DT, x=th, v=[0.31, 0.52], u=tau, ref=None)
+    assert khat[0] != 300.0 and khat[1] != 40.0
+
+
+def test_fig5_no_estimate_changes_on_a_step_where_any_joint_stops_or_reverses():
+    """Over the whole fig5 run: every step with a stop or reversal of either joint holds."""
+    from afr_testing import offline_run
+
+    tr = offline_run('fig5').trace
+    v, khat = tr.v, tr.khat
+    held = moving = 0
+    for k in range(1, tr.n_steps):
+        stop = [v[k - 1, j] != 0.0 and (v[k, j] == 0.0 or (v[k - 1, j] > 0) != (v[k, j] > 0))
+                for j in range(2)]
+        if any(stop):
+            held += 1
+            assert list(khat[k]) == list(khat[k - 1]), f'step {k} (t = {tr.t[k]:.3f} s)'
+        elif all(v[k - 1] != 0.0) and all(v[k] != 0.0):
+            moving += list(khat[k]) != list(khat[k - 1])
+    # the run has such steps (reversals of the sine references, stops at them), and the
+    # estimate does move on the ordinary steps
+    assert held >= 10 and moving > 5000
+
+
 # -- periodic law in time: memory indexing and the [1/4 1/2 1/4] filter --------------------
 
 def _periodic(filtered, size=10):
@@ -384,47 +442,211 @@ def _state_for(d):
     return [(-d / 100.0 - v) / 10.0], [v]
 
 
-def test_periodic_law_irregular_samples_recall_the_previous_period():
-    """Realtime jitter: two states in one slot, or a slot jumped over."""
+def _sample(est, t, d):
+    """Feed one state at time t whose increment -P s E is d (moving, s = +1)."""
+    x, v = _state_for(d)
+    return est.update(t=t, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0]
+
+
+def test_periodic_law_doubled_and_late_samples():
+    """
+    The time-based rule on hand-made samples (T = 10 ms, w = 1 ms, P s E = -d).
+
+    First period: every cell holds 1.  Second period: a sample on grid point 13, then a
+    duplicate of it and an early one at 13.4 ms (no new grid point: the memory is not
+    touched again, each returns the law at its own time), then a late one at 16 ms that
+    covers grid points 14, 15, 16 with d interpolated in time between 13.4 and 16 ms.
+    """
     size = 10
     est = _periodic(False, size)
-    for n in range(size):                       # first period: khat_n = 1.0 in every slot
-        x, v = _state_for(1.0)
-        est.update(t=n * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)
-    # second period, slot 3 visited twice (t = 13 ms and 13.4 ms): both recall the first
-    # period's 1.0; re-reading the slot just written would give 1 + 2 + 2 = 5
-    t = [10, 11, 12, 13, 13.4]
-    out = []
-    for tk in t:
-        x, v = _state_for(2.0)
-        out.append(est.update(t=tk * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0])
-    assert out == pytest.approx([3.0] * 5, rel=1e-12)
-    # a late state jumps from slot 3 to slot 6: slots 4 and 5 take the newest estimate, so
-    # the next period recalls it there instead of a value two periods old
-    x, v = _state_for(0.5)
-    assert est.update(t=16 * DT, dt=3 * DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0] == \
-        pytest.approx(1.5, rel=1e-12)
-    for n in range(17, 24):
-        x, v = _state_for(0.0)
-        est.update(t=n * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)
-    for slot, want in ((24, 1.5), (25, 1.5), (26, 1.5)):
-        x, v = _state_for(0.0)
-        got = est.update(t=slot * DT, dt=DT, x=x, v=v, u=[0.0], ref=ZERO_REF)[0]
-        assert got == pytest.approx(want, rel=1e-12), slot
+    for n in range(size):
+        _sample(est, n * DT, 1.0)
+    assert est.memory[0] == pytest.approx([1.0] * size, rel=1e-15)
+    for n in (10, 11, 12):
+        assert _sample(est, n * DT, 2.0) == pytest.approx(3.0, rel=1e-15)
+    assert _sample(est, 13 * DT, 2.0) == pytest.approx(3.0, rel=1e-15)
+    assert _sample(est, 13 * DT, 5.0) == pytest.approx(1.0 + 5.0, rel=1e-15)   # duplicate
+    # early sample at 13.4 ms: recalled memory interpolated between grid points 3 and 4
+    assert _sample(est, 13.4 * DT, 4.0) == pytest.approx(1.0 + 4.0, rel=1e-12)
+    assert est.memory[0][3] == pytest.approx(3.0, rel=1e-15)     # P s E added once
+    assert est.memory[0][4] == pytest.approx(1.0, rel=1e-15)     # not reached yet
+    # late sample at 16 ms after 13.4 ms: d(t) linear from 4 (13.4 ms) to 1 (16 ms)
+    assert _sample(est, 16 * DT, 1.0) == pytest.approx(1.0 + 1.0, rel=1e-12)
+    for cell, t in ((4, 14.0), (5, 15.0), (6, 16.0)):
+        d = 4.0 + (1.0 - 4.0) * (t - 13.4) / (16.0 - 13.4)
+        assert est.memory[0][cell] == pytest.approx(1.0 + d, rel=1e-12), cell
+    assert est.memory[0][7] == pytest.approx(1.0, rel=1e-15)
 
 
-def test_periodic_law_index_follows_the_step_time():
+def test_periodic_law_index_follows_the_phase():
+    """Cell = phase t mod T on the grid of the nominal step, whatever t the law starts at."""
     est = _periodic(False, 10)
-    first = est.update(t=0.003, dt=DT, x=[-0.1], v=[1e-3], u=[0.0], ref=ZERO_REF)[0]
-    row = est._memory[0]
-    assert first == pytest.approx(99.9) and row[3] == first
-    assert sum(1 for r in row if r) == 1
-    # one period later (t + T, same cell of the memory): recalled + the same increment
-    again = est.update(t=0.013, dt=DT, x=[-0.1], v=[1e-3], u=[0.0], ref=ZERO_REF)[0]
-    assert again == pytest.approx(2 * first) and row[3] == again
-    assert sum(1 for r in row if r) == 1
+    first = _sample(est, 0.003, 99.9)
+    assert first == pytest.approx(99.9) and est.memory[0][3] == first
+    assert sum(1 for r in est.memory[0] if r) == 1          # the first sample: one cell
+    # consecutive samples up to one period later: the same cell recalls the first value
+    for t in (0.004, 0.005, 0.006, 0.007, 0.008, 0.009, 0.010, 0.011, 0.012):
+        _sample(est, t, 0.0)
+    again = _sample(est, 0.013, 99.9)
+    assert again == pytest.approx(2 * first) and est.memory[0][3] == again
     est.reset()
-    assert not any(est._memory[0]) and est.khat == [0.0]
+    assert not any(est.memory[0]) and est.khat == [0.0]
+
+
+def test_periodic_memory_starts_at_khat_initial():
+    """The memory starts at khat_initial on [-T, 0): a law switched in does not jump to 0."""
+    size = 10
+    est = make_estimator(_section(law='periodic', period_T=size * DT, gain_P=100.0,
+                                  **{'lambda': 10.0}), initial=[40.0])
+    d = _increments(2 * size)
+    out = [_sample(est, n * DT, d[n]) for n in range(2 * size)]
+    for n in range(2 * size):
+        assert out[n] == pytest.approx((40.0 if n < size else out[n - size]) + d[n],
+                                       rel=1e-12)
+
+
+def test_periodic_law_is_exact_without_projection():
+    """Default: no clip; khat goes below 0 and that value is replayed one period later."""
+    size = 10
+    exact = _periodic(False, size)
+    clipped = make_estimator(_section(law='periodic', period_T=size * DT, gain_P=100.0,
+                                      memory_projection=True, **{'lambda': 10.0}))
+    d = [-2.0] * size + [0.5] * size
+    a = [_sample(exact, n * DT, d[n]) for n in range(2 * size)]
+    b = [_sample(clipped, n * DT, d[n]) for n in range(2 * size)]
+    assert a == pytest.approx([-2.0] * size + [-1.5] * size, rel=1e-12)
+    assert b == pytest.approx([0.0] * size + [0.5] * size, rel=1e-12)
+
+
+def _linear_e_state(t, a=0.02, b=0.3, v=0.5):
+    """State (x, v) with ref = 0, moving (s = +1), whose sliding variable is E = a + b t."""
+    return [((a + b * t) - v) / 10.0], [v]
+
+
+def _irregular_times(end, h, seed=11):
+    """Jittered, doubled (same time twice, or two samples in one cell) and dropped samples."""
+    rng = random.Random(seed)
+    out = [0.0]
+    kinds = {'jitter': 0, 'duplicate': 0, 'same_cell': 0, 'dropped': 0}
+    while True:
+        p, t = rng.random(), out[-1]
+        if p < 0.08:
+            kind, t_next = 'duplicate', t
+        elif p < 0.16:
+            kind, t_next = 'same_cell', t + 0.3 * h
+        elif p < 0.26:
+            kind, t_next = 'dropped', t + h * rng.randint(2, 6)
+        else:
+            kind, t_next = 'jitter', t + h * rng.uniform(0.55, 1.45)
+        if t_next > end:
+            break
+        out.append(t_next)
+        kinds[kind] += 1
+    out.append(end)            # end on a grid point, as the regular run does
+    return out, kinds
+
+
+@pytest.mark.parametrize('filtered', [False, True])
+def test_irregular_samples_give_the_memory_of_regular_ones(filtered):
+    """
+    An open-loop feed with E(t) = a + b t (s = +1): the exact memory is known in closed form.
+
+    Every grid point t_n = n w holds mu_n = R_n - P E(t_n) with R_n = mu_{n-N} (or filtered),
+    mu = 0 before the start.  Linear interpolation of a linear E is exact, so the irregular
+    sequence (jittered, duplicated, two-per-cell and dropped samples) must give that memory
+    to rounding, as the regular sequence does.  A law that adds P s E per sample, skips the
+    points a late sample jumps over, or takes E at the sample time instead of the grid time
+    is off by about P b w = 0.03 or more.
+    """
+    size, h, periods, gain = 20, DT, 6, 100.0
+    end = periods * size * h
+
+    def law():
+        return make_estimator(_section(law='periodic', period_T=size * h, gain_P=gain,
+                                       memory_filter=filtered, **{'lambda': 10.0}))
+
+    regular, irregular = law(), law()
+    for n in range(periods * size + 1):
+        x, v = _linear_e_state(n * h)
+        regular.update(t=n * h, dt=h, x=x, v=v, u=[0.0], ref=ZERO_REF)
+    times, kinds = _irregular_times(end, h)
+    assert min(kinds.values()) >= 5, kinds
+    for k, t in enumerate(times):
+        x, v = _linear_e_state(t)
+        irregular.update(t=t, dt=t - times[k - 1] if k else 0.0, x=x, v=v, u=[0.0],
+                         ref=ZERO_REF)
+    # the closed form, grid point by grid point
+    mu = {}
+    for n in range(periods * size + 1):
+        def old(j):
+            return mu.get(j, 0.0)
+        m = n - size
+        recalled = (0.25 * old(m - 1) + 0.5 * old(m) + 0.25 * old(m + 1)) if filtered \
+            else old(m)
+        mu[n] = recalled - gain * (0.02 + 0.3 * n * h)
+    last = periods * size
+    want = [mu[n] for n in range(last - size + 1, last + 1)]
+    want = [want[(c - (last + 1)) % size] for c in range(size)]   # by cell n mod N
+    assert regular.memory[0] == pytest.approx(want, rel=1e-12, abs=1e-12)
+    assert irregular.memory[0] == pytest.approx(want, rel=1e-9, abs=1e-9)
+
+
+def _e_loop(times, *, period, kc0, kc1, khat_initial, alpha=10.0, lam=10.0, gain=100.0,
+            v=0.5):
+    """
+    Close a minimal loop around a periodic law: E' = -alpha E - (kc(t) - khat) (s = +1, m = 1).
+
+    kc(t) = kc0 + kc1 sin(2 pi t / period); khat is held between samples (zero-order hold),
+    and E is integrated exactly over each interval (closed form for a sine).  Return the
+    law's memory after the last sample.
+    """
+    w = 2.0 * math.pi / period
+    est = make_estimator(_section(law='periodic', period_T=period, gain_P=gain,
+                                  khat_initial=[khat_initial], alpha=alpha,
+                                  **{'lambda': lam}))
+
+    def forced(t0, t1):
+        # int_t0^t1 exp(-alpha (t1 - tau)) kc(tau) dtau
+        def prim(tau):
+            return math.exp(-alpha * (t1 - tau)) * (
+                kc0 / alpha + kc1 * (alpha * math.sin(w * tau) - w * math.cos(w * tau))
+                / (alpha ** 2 + w ** 2))
+        return prim(t1) - prim(t0)
+
+    e_big, khat, t_prev = 0.0, khat_initial, None
+    for t in times:
+        if t_prev is not None and t > t_prev:
+            decay = math.exp(-alpha * (t - t_prev))
+            e_big = e_big * decay - forced(t_prev, t) + khat * (1.0 - decay) / alpha
+        x = [(e_big - v) / lam]
+        khat = est.update(t=t, dt=0.0 if t_prev is None else t - t_prev, x=x, v=[v],
+                          u=[0.0], ref=ZERO_REF)[0]
+        t_prev = t
+    return est.memory[0]
+
+
+def test_irregular_sampling_converges_to_the_regular_memory():
+    """
+    Irregular samples in closed loop: the memory converges to the regular one within 1 %.
+
+    In closed loop the memory converges to kc(phase) (to about kc' dt / 2 for the hold);
+    under jittered, doubled and dropped samples to the same memory within 0.5 N (1 %).
+
+    The sampled law this replaced (one slot per sample, slots a late sample skipped filled
+    with the newest estimate, memory starting at 0) ends 30 N away from its regular memory
+    on this sequence (measured); this law 0.35 N.
+    """
+    period, h, periods = 2.0, DT, 12
+    end = periods * period
+    regular = _e_loop([n * h for n in range(int(round(end / h)) + 1)], period=period,
+                      kc0=50.0, kc1=25.0, khat_initial=50.0)
+    times, kinds = _irregular_times(end, h, seed=3)
+    assert min(kinds.values()) >= 100, kinds
+    irregular = _e_loop(times, period=period, kc0=50.0, kc1=25.0, khat_initial=50.0)
+    size = len(regular)
+    kc = [50.0 + 25.0 * math.sin(2.0 * math.pi * (c + 0.5) / size) for c in range(size)]
+    assert max(abs(a - b) for a, b in zip(regular, kc)) < 0.1
+    assert max(abs(a - b) for a, b in zip(regular, irregular)) < 0.5
 
 
 # -- state-periodic law: position-indexed table ---------------------------------------------
@@ -469,6 +691,71 @@ def test_state_law_plain_table_clamps_at_the_ends():
     assert est._index(-5.0) == 0 and est._index(5.0) == 19 and est._index(0.05) == 10
     with pytest.raises(ValueError, match='position_max'):
         _state_law(position_period=0.0, position_min=1.0, position_max=0.0)
+
+
+def test_state_law_writes_every_cell_a_late_sample_crossed():
+    """A jump from cell 2 to cell 6 writes cells 3, 4, 5 (d interpolated) and 6 (d_k)."""
+    def sample(est, x, d):
+        # v > 0 (s = +1) and E = -d / P: the increment -P s E is d
+        e_value = -d / 100.0
+        v = 2.0
+        ref = ([x - (e_value - v) / 10.0], [0.0], [0.0])
+        return est.update(t=0.0, dt=DT, x=[x], v=[v], u=[0.0], ref=ref)[0]
+
+    est = _state_law()                   # 10 cells of 0.1 over x mod 1
+    assert sample(est, 0.25, 1.0) == pytest.approx(1.0)
+    assert sample(est, 0.65, 5.0) == pytest.approx(5.0)
+    table = est.memory[0]
+    for cell, j in ((3, 1), (4, 2), (5, 3)):
+        assert table[cell] == pytest.approx(1.0 + (5.0 - 1.0) * j / 4, rel=1e-12), cell
+    assert table[6] == pytest.approx(5.0) and table[7] == 0.0 and table[1] == 0.0
+    # backwards over the wrap of x mod 1: from cell 1 (x = 1.15) to cell 8 (x = 0.85)
+    est = _state_law()
+    sample(est, 1.15, 2.0)
+    assert sample(est, 0.85, 6.0) == pytest.approx(6.0)
+    table = est.memory[0]
+    assert table[0] == pytest.approx(2.0 + (6.0 - 2.0) / 3, rel=1e-12)
+    assert table[9] == pytest.approx(2.0 + 2 * (6.0 - 2.0) / 3, rel=1e-12)
+    assert table[7] == 0.0 and table[2] == 0.0
+
+
+def test_state_law_is_exact_without_projection():
+    est = _state_law()
+    ref = ([0.0], [0.0], [0.0])
+    # E = v - lambda x... with x = 0.05, v = 1: E = 1 + 0.5 > 0, s = +1: -P s E = -150
+    assert est.update(t=0.0, dt=DT, x=[0.05], v=[1.0], u=[0.0], ref=ref) == \
+        [pytest.approx(-150.0)]
+    clipped = _state_law(memory_projection=True)
+    assert clipped.update(t=0.0, dt=DT, x=[0.05], v=[1.0], u=[0.0], ref=ref) == [0.0]
+
+
+# -- section-4 laws: s at rest is the controller's intent sign -----------------------------
+
+@pytest.mark.parametrize('law,expected', [
+    ('periodic', 100.0), ('state_periodic', 100.0), ('gradient', 50.0 * DT)])
+def test_section4_laws_take_s_at_rest_from_the_sliding_push(law, expected):
+    """
+    At rest the section-4 laws use the controller's intent sign, not the applied effort's.
+
+    At rest, x = 0 below xd = 0.1: E = lambda (x - xd) = -1 and the sliding-surface push
+    m(-alpha E - lambda e_v + xd'') = +10, so s = +1 although the effort applied over the
+    last step was negative (a reversal): khat = 0 - P (+1)(-1) = 100 (gradient: gamma dt).
+    """
+    from adaptive_friction_ros.core.control import make_controller
+
+    extra = {'gradient': {'gradient_gain': 50.0}, 'periodic': {'gain_P': 100.0},
+             'state_periodic': {'gain_P': 100.0, 'cell_size': 0.1}}[law]
+    est = make_estimator(_section(law=law, alpha=10.0, **{'lambda': 10.0}, **extra))
+    ref = ([0.1], [0.0], [0.0])
+    khat = est.update(t=0.0, dt=DT, x=[0.0], v=[0.0], u=[-30.0], ref=ref)
+    assert khat == [pytest.approx(expected, rel=1e-12)] and est.direction == [1.0]
+    ctrl = make_controller(validate_section('controller', {
+        'joints': ['j0'], 'law': 'sliding_surface', 'alpha': 10.0, 'lambda': 10.0}))
+    ctrl.compute(x=[0.0], v=[0.0], ref=ref, khat=khat)
+    assert ctrl.direction == est.direction
+    # the paper's literal sgn(0) = 0: no update at rest
+    still = make_estimator(_section(law=law, sign_mode='velocity', **extra))
+    assert still.update(t=0.0, dt=DT, x=[0.0], v=[0.0], u=[-30.0], ref=ref) == [0.0]
 
 
 # -- baselines ------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""metrics.json (DESIGN.md): keys, null rules and definitions on synthetic traces."""
+"""metrics.json (docs/CONTRACTS.md): keys, null rules and definitions on synthetic traces."""
 
 from __future__ import annotations
 

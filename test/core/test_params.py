@@ -70,3 +70,13 @@ def test_parse_override():
             parse_override(bad)
         assert info.value.key == key
     assert spec_for('plant', 'kc').per_joint
+
+
+def test_estimator_shares_the_sliding_surface_gains_and_defaults_of_issue_9():
+    """The section-4 laws use the controller's alpha, lambda and mass: the same specs."""
+    for name in ('alpha', 'lambda', 'mass'):
+        assert spec_for('estimator', name) == spec_for('controller', name), name
+    assert spec_for('estimator', 'stuck_learning').default == 'raise_only'
+    assert 'both' in spec_for('estimator', 'stuck_learning').choices
+    projection = spec_for('estimator', 'memory_projection')
+    assert projection.kind == 'bool' and projection.default is False

@@ -161,3 +161,34 @@ def test_time_varying_kc_is_reported_at_the_step_time():
     for _ in range(500):
         plant.step([0.0], DT_NS)
     assert plant.true_kc()[0] == pytest.approx(50.0 + 5.0 * math.sin(math.pi * 0.5))
+
+
+def test_position_varying_friction_converges_at_second_order():
+    """
+    The substeps integrate kc(x) to second order (an exact energy relation as reference).
+
+    kc(x) of Fig. 8 on a mass sliding forward under a constant effort u: energy gives
+
+        v(x)^2 = v0^2 + (2/m) [u (x - x0) - (K(x) - K(x0))],  K' = kc,
+        K(x) = 50 x - sum_j b_j / (2 pi j) cos(2 pi j x)   (b = 5, 2, 1; L = 1).
+
+    The error of (x, v) against that relation must fall 4x per doubling of the substeps
+    (second order).  kc taken at the substep's start position falls only 2x (first order).
+    """
+    def energy_error(substeps, u=45.0, v0=3.0, x0=0.1):
+        plant = _plant(friction_law='position_periodic', initial_velocity=[v0],
+                       initial_position=[x0], substeps=substeps)
+        for _ in range(10):
+            plant.step([u], 20_000_000)          # 10 steps of 20 ms, no reversal
+        x, v = plant.x[0], plant.v[0]
+        assert v > 1.0
+
+        def big_k(y):
+            return 50.0 * y - sum(b / (2.0 * math.pi * j) * math.cos(2.0 * math.pi * j * y)
+                                  for j, b in ((1, 5.0), (2, 2.0), (3, 1.0)))
+        return v - math.sqrt(v0 * v0 + 2.0 * (u * (x - x0) - (big_k(x) - big_k(x0))))
+
+    errors = [energy_error(n) for n in (2, 4, 8, 16)]
+    ratios = [a / b for a, b in zip(errors, errors[1:])]
+    assert all(3.5 < r < 4.5 for r in ratios), (errors, ratios)
+    assert abs(errors[-1]) < 2e-5

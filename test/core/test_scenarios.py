@@ -57,8 +57,15 @@ def test_overrides_dt_and_duration():
         assert s.params[section]['rate_hz'] == pytest.approx(1e4)
 
 
+def _node_name(key: str) -> str:
+    """Return the node a params-file key addresses: plant, /plant and /**/plant are plant."""
+    return key.rsplit('/', 1)[-1] if key.startswith('/') and key != '/**' else key
+
+
 def _copy(tmp_path: Path, name: str, edit) -> Path:
-    data = yaml.safe_load(load_scenario(name).path.read_text())
+    # the edits address sections by node name, whichever form the file uses
+    data = {_node_name(k): v for k, v in
+            yaml.safe_load(load_scenario(name).path.read_text()).items()}
     edit(data)
     path = tmp_path / f'{name}_edited.yaml'
     path.write_text(yaml.safe_dump(data))
@@ -142,3 +149,40 @@ def test_claim_at_1e4_agrees_with_1ms(claim):
         for x, y in zip(a, b):
             assert x == pytest.approx(y, rel=0.1, abs=1e-3 if key == 't5' else 1e-7), \
                 f'{claim} {key}: {a} (1e-4) vs {b} (1e-3)'
+
+
+# -- the section-4 laws need the sliding-surface controller's alpha, lambda and mass ------
+
+def test_section4_scenarios_state_the_controllers_alpha():
+    for name in ('fig6', 'fig6_gradient', 'fig8', 'fig8_gradient'):
+        s = load_scenario(name)
+        data = {_node_name(k): v for k, v in yaml.safe_load(s.path.read_text()).items()}
+        raw = data['estimator']['ros__parameters']
+        assert raw['alpha'] == 10.0, name            # stated in the file, not a default
+        est, ctl = s.params['estimator'], s.params['controller']
+        assert ctl['law'] == 'sliding_surface'
+        assert (est['alpha'], est['lambda'], est['mass']) == \
+            (ctl['alpha'], ctl['lambda'], ctl['mass'])
+
+
+@pytest.mark.parametrize('name', ['fig6', 'fig8_gradient'])
+@pytest.mark.parametrize('overrides,key', [
+    (['estimator.alpha=12'], 'estimator.alpha: 12 differs from controller.alpha 10'),
+    (['estimator.lambda=5'], 'estimator.lambda: 5 differs from controller.lambda 10'),
+    (['estimator.mass=2'], 'estimator.mass: 2 differs from controller.mass 1'),
+    (['controller.law=feedback_linearization', 'controller.g1=[200]', 'controller.g2=[20]'],
+     'controller.law'),
+])
+def test_section4_laws_refuse_a_controller_they_do_not_match(name, overrides, key):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(name, overrides)
+    message = str(info.value)
+    assert key in message and '\n' not in message
+    # the Lyapunov law has no such coupling
+    load_scenario('fig3a', ['estimator.alpha=12', 'estimator.lambda=5'])
+
+
+def test_fig6_reaches_the_rms_error_of_a_correct_implementation():
+    """EQUATIONS.md section 5: the periodic law on kc(t) reaches RMS e [15, 30] ~ 1.5e-4."""
+    rms = sc.window_rms(sc.run('fig6')[0], 15.0, 30.0)[0]
+    assert rms == pytest.approx(1.50e-4, rel=0.05)
