@@ -5,6 +5,7 @@
 #   make test       build, then every test (pytest) against the install
 #   make lint       only the ament_flake8 / ament_pep257 tests
 #   make reproduce  every paper scenario offline -> out/reproduce/REPORT.md (readme-results: + README)
+#   make docs-params  docs/PARAMETERS.md from the parameter tables (a test checks it is current)
 #   make bench      every bench/*.py (each prints one JSON object) -> out/bench/results.json
 #   make clean      remove build/ install/ log/ out/ (distclean also removes .venv)
 #
@@ -44,7 +45,8 @@ DEMO_CMD ?= launcher --scenario fig3e --mode realtime --params config/realtime.y
 IN_INSTALL = source install/setup.bash && export PATH="$(LIBEXEC):$$PATH" \
 	AFR_INSTALL_PREFIX="$(PREFIX)" &&
 
-.PHONY: all venv build demo test lint bench reproduce readme-results docs-figures clean distclean
+.PHONY: all venv build demo test lint bench reproduce readme-results docs-figures docs-params \
+	clean distclean
 
 all: build
 
@@ -86,6 +88,10 @@ reproduce: build
 # Regenerate the README's results table from our own runs.
 readme-results: build
 	$(IN_INSTALL) reproduce --out out/reproduce --readme README.md
+
+# The parameter tables of docs/PARAMETERS.md, from adaptive_friction_ros/core/params.py.
+docs-params: build
+	$(IN_INSTALL) $(VPY) -m adaptive_friction_ros.paramdoc docs/PARAMETERS.md
 
 bench: build
 	$(IN_INSTALL) $(VPY) bench/run_all.py --out out/bench/results.json

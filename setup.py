@@ -32,7 +32,7 @@ setup(
             'estimator = adaptive_friction_ros.nodes.estimator:main',
             'controller = adaptive_friction_ros.nodes.controller:main',
             'recorder = adaptive_friction_ros.nodes.recorder:main',
-            'launcher = adaptive_friction_ros.nodes.launcher:main',
+            'launcher = adaptive_friction_ros.launch.cli:main',
             'simulate = adaptive_friction_ros.cli.simulate:main',
             'analyze = adaptive_friction_ros.cli.analyze:main',
             'reproduce = adaptive_friction_ros.cli.reproduce:main',

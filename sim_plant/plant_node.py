@@ -1,27 +1,36 @@
 """
 The ``plant`` node: the simulated plant of :mod:`sim_plant.models` on ROS topics.
 
-Publishes ``/joint_states`` (effort = effort applied over the last step) and
-``/plant/friction_truth``; subscribes ``/effort_commands`` (std_msgs/Float64MultiArray in
-joint order, as ros2_control's forward_command_controller).
+Publishes ``joint_states`` (effort = effort applied over the last step) and
+``plant/friction_truth`` (the true kc per joint); subscribes ``effort_commands``
+(std_msgs/Float64MultiArray in joint order, as ros2_control's forward_command_controller).
 
-* ``mode:=realtime``: a wall timer at ``rate_hz`` integrates the time elapsed since the
-  last tick with the latest command held; stamps are the ROS time of the tick.
+* ``mode:=realtime``: a fixed-rate cycle at ``rate_hz`` integrates the time elapsed since
+  the last cycle with the latest command held; stamps are the ROS time of the cycle.
 * ``mode:=lockstep``: publishes ``/clock`` and advances exactly one step of ``1/rate_hz``
   per received command (sim time, stamps = step time from 0).
 
-The run starts when ``plant/start`` (std_srvs/Trigger) is called, or at once with
-``autostart:=true`` (realtime) / once every topic is matched (lockstep).  ``max_steps``
-(> 0) ends a lockstep run after that many steps.
+The run starts when the ``~/start`` service (std_srvs/Trigger) is called, or without it
+with ``autostart:=true``: at once (realtime), or once every topic is matched (lockstep).
+``max_steps`` (> 0) ends a lockstep run after that many steps.  Realtime watchdog: while
+the last command is older than ``command_timeout`` (a dead controller), the plant applies
+zero effort, as an actuator drive's command timeout does.  The friction and effort limit
+parameters can be changed at run time (the state is kept); ``model`` is fixed.
 """
 
 from __future__ import annotations
 
+import time
+
 from adaptive_friction_ros.core.timebase import period_ns
-from adaptive_friction_ros.nodes import common
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+from adaptive_friction_ros.core.topics import (CLOCK, EFFORT_COMMANDS, FRICTION_TRUTH,
+                                               JOINT_STATES)
+from adaptive_friction_ros.ros.diagnostics import STALE
+from adaptive_friction_ros.ros.loop_node import LoopNode
+from adaptive_friction_ros.ros.messages import ns_to_stamp, read_array
+from adaptive_friction_ros.ros.qos import clock_qos, publisher_qos, stream_qos
+from adaptive_friction_ros.ros.runner import run_node
 from rclpy.clock import Clock as RosClock, ClockType
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from sim_plant.models import make_plant
@@ -29,49 +38,40 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 
-class PlantNode(Node):
+class PlantNode(LoopNode):
     """Simulated plant: one state per step, command held over the step (zero-order hold)."""
 
+    section = 'plant'
+
     def __init__(self) -> None:
-        super().__init__('plant')
-        self.mode = common.declare_mode(self)
-        self.params = common.declare_section(self, 'plant', on_change=self._on_params)
-        self.max_steps = self.declare_parameter('max_steps', 0, ParameterDescriptor(
-            description='lockstep: stop after this many steps (0 = run until stopped). '
-                        'Range: [0, 2^62].', read_only=True,
-            integer_range=[IntegerRange(from_value=0, to_value=2**62, step=1)])).value
-        self.autostart = self.declare_parameter('autostart', True, ParameterDescriptor(
-            description='Start without plant/start: at once (realtime) or when /joint_states,'
-                        ' /effort_commands and /clock are matched (lockstep).',
-            read_only=True)).value
-        self.plant = make_plant(self.params)
-        self.n = self.plant.n
-        self.joints = list(self.params['joints'])
-        self.dt_ns = period_ns(self.params['rate_hz'])
-        self._retune: dict | None = None
         self.started = False
         self.finished = False
         self.steps = 0
         self.epoch_ns = 0
         self._last_tick_ns = 0
+        super().__init__('plant')
+        values = self.parameters.values
+        self.joints = list(values['joints'])
+        self.n = len(self.joints)
+        self.max_steps = values['max_steps']
         self._u = [0.0] * self.n
+        self._zero = [0.0] * self.n
+        self._command_ns: int | None = None
+        self.timed_out = False
+        self.watchdog_trips = 0
         self._state = JointState(name=self.joints)
-        self._truth = Float64MultiArray()
         lockstep = self.mode == 'lockstep'
-        pub_qos = common.publisher_qos(self.mode)
-        self.state_pub = self.create_publisher(JointState, 'joint_states', pub_qos)
-        self.truth_pub = self.create_publisher(Float64MultiArray, 'plant/friction_truth', pub_qos)
-        self.clock_pub = (self.create_publisher(Clock, '/clock', common.clock_qos(self.mode))
-                          if lockstep else None)
-        sub_qos = common.stream_qos(self.mode) if lockstep else common.latest_qos(self.mode)
-        self.create_subscription(Float64MultiArray, 'effort_commands', self._on_command, sub_qos)
+        pub_qos = publisher_qos(self.mode)
+        self.state_writer = self.create_writer(JointState, JOINT_STATES, pub_qos)
+        self.truth_writer = self.create_array_writer(FRICTION_TRUTH, pub_qos, self.n)
+        self.clock_writer = (self.create_writer(Clock, CLOCK, clock_qos(self.mode))
+                             if lockstep else None)
+        self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
+                                 stream_qos(self.mode))
         self.create_service(Trigger, '~/start', self._on_start)
-        self.diag = common.DiagnosticsReporter(
-            self, nominal_rate_hz=None if lockstep else self.params['rate_hz'],
-            extra=lambda: {'steps': self.steps, 'mode': self.mode})
-        self.timer = None
+        self.cycle = None
         self._wait_timer = None
-        if self.autostart:
+        if values['autostart']:
             if lockstep:
                 self._wait_timer = self.create_timer(
                     0.05, self._start_when_matched,
@@ -79,8 +79,31 @@ class PlantNode(Node):
             else:
                 self.start()
         self.get_logger().info(
-            f'plant {self.params["model"]} joints={self.joints} mode={self.mode} '
-            f'rate={self.params["rate_hz"]:g} Hz')
+            f'plant {values["model"]} joints={self.joints} mode={self.mode} '
+            f'rate={values["rate_hz"]:g} Hz')
+
+    # -- LoopNode ----------------------------------------------------------------------------
+    def build(self, values: dict):  # noqa: D102
+        return make_plant(values)
+
+    def configure(self, values: dict) -> None:  # noqa: D102
+        self.plant = make_plant(values)
+        self.dt_ns = period_ns(values['rate_hz'])
+        self.timeout_ns = int(values['command_timeout'] * 1e9)
+
+    def reconfigure(self, values: dict, changed: set[str]) -> None:  # noqa: D102
+        self.timeout_ns = int(values['command_timeout'] * 1e9)
+        old = self.plant
+        self.plant = make_plant(values)      # the same physics with the new parameters
+        self.plant.x, self.plant.v = list(old.x), list(old.v)
+        self.plant.t_ns, self.plant.u_applied = old.t_ns, list(old.u_applied)
+
+    def status(self):  # noqa: D102
+        level, message, _ = super().status()
+        if self.timed_out:
+            level, message = STALE, 'zero effort: no fresh effort_commands'
+        return level, message, {'steps': self.steps, 'mode': self.mode,
+                                'started': self.started, 'watchdog_trips': self.watchdog_trips}
 
     # -- run control -------------------------------------------------------------------------
     def _on_start(self, request, response):
@@ -92,13 +115,13 @@ class PlantNode(Node):
         return response
 
     def _start_when_matched(self) -> None:
-        if (self.state_pub.get_subscription_count() >= 2
-                and self.clock_pub.get_subscription_count() >= 1
-                and self.count_publishers('effort_commands') >= 1 and not self.started):
+        if (self.state_writer.subscription_count() >= 2
+                and self.clock_writer.subscription_count() >= 1
+                and self.count_publishers(EFFORT_COMMANDS) >= 1 and not self.started):
             self.start()
 
     def start(self) -> None:
-        """Publish the initial state and, in realtime, start the step timer."""
+        """Publish the initial state and, in realtime, start the step cycle."""
         if self._wait_timer is not None:
             self._wait_timer.cancel()
         self.started = True
@@ -107,29 +130,19 @@ class PlantNode(Node):
         self._last_tick_ns = now
         self._publish()
         if self.mode == 'realtime':
-            self.timer = common.create_fixed_rate(self, self.dt_ns, self._on_timer)
+            self.cycle = self.create_cycle(self.dt_ns, self._on_cycle)
 
     # -- stepping ----------------------------------------------------------------------------
-    def _on_params(self, values: dict) -> None:
-        self._retune = values
-
-    def _apply_retune(self) -> None:
-        old, self._retune = self.plant, None
-        self.plant = make_plant(self.section_params.values)
-        self.plant.x, self.plant.v = list(old.x), list(old.v)
-        self.plant.t_ns, self.plant.u_applied = old.t_ns, list(old.u_applied)
-        self.dt_ns = period_ns(self.section_params.values['rate_hz'])
-
     def _on_command(self, msg: Float64MultiArray) -> None:
-        u = common.array_values(msg, self.n)
+        u = self.parse(EFFORT_COMMANDS, read_array, msg, self.n)
         if u is None:
-            self.diag.rejected_messages += 1
             return
         if self.mode == 'realtime':
             self._u = u
+            self._command_ns = time.monotonic_ns()
             return
         if not self.started or self.finished:
-            self.diag.rejected_messages += 1
+            self.diagnostics.stale_inputs += 1    # a command with no step waiting for it
             return
         self._step(u, self.dt_ns)
         if self.max_steps and self.steps >= self.max_steps:
@@ -138,36 +151,49 @@ class PlantNode(Node):
             return
         self._publish()
 
-    def _on_timer(self) -> None:
+    def _fresh_command(self) -> list[float]:
+        """Return the command to hold over this step: the latest, or zero once it is old."""
+        old = self.timeout_ns and (self._command_ns is None or
+                                   time.monotonic_ns() - self._command_ns > self.timeout_ns)
+        if old and not self.timed_out and self._command_ns is not None:
+            self.watchdog_trips += 1
+            trips = self.log_due('watchdog', self.watchdog_trips)
+            if trips:
+                self.get_logger().warning(f'no fresh effort_commands: zero effort until they '
+                                          f'return ({self.watchdog_trips} trips so far, '
+                                          f'{trips} since the last line)')
+        self.timed_out = bool(old) and self._command_ns is not None
+        return self._zero if old else self._u
+
+    def _on_cycle(self) -> None:
         now = self.get_clock().now().nanoseconds
-        self._step(self._u, now - self._last_tick_ns)
+        self._step(self._fresh_command(), now - self._last_tick_ns)
         self._last_tick_ns = now
         self._publish()
 
     def _step(self, u: list[float], dt_ns: int) -> None:
-        if self._retune is not None:
-            self._apply_retune()
-        self.diag.tick()
+        self.begin_cycle()
+        self.diagnostics.tick()
         self.plant.step(u, dt_ns)
         self.steps += 1
         if self.plant.saturated:
-            self.diag.saturated += 1
+            self.diagnostics.saturated += 1
 
     def _publish(self) -> None:
         plant = self.plant
-        stamp = common.ns_to_stamp(self.epoch_ns + plant.t_ns)
+        stamp = ns_to_stamp(self.epoch_ns + plant.t_ns)
         msg = self._state
         msg.header.stamp = stamp
         msg.position, msg.velocity, msg.effort = plant.x, plant.v, plant.u_applied
-        self.state_pub.publish(msg)  # first: the estimator -> controller chain is the longest
-        if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=stamp))
-        self.truth_pub.publish(common.array_msg(plant.true_kc(), self._truth))
+        self.state_writer.publish(msg)  # first: the estimator -> controller chain is longest
+        if self.clock_writer is not None:
+            self.clock_writer.publish(Clock(clock=stamp))
+        self.truth_writer.publish_values(plant.true_kc())
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the plant node until Ctrl-C (or the end of a lockstep run)."""
-    return common.run_node(PlantNode, args)
+    return run_node(PlantNode, args, doc=__doc__)
 
 
 if __name__ == '__main__':

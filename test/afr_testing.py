@@ -250,6 +250,22 @@ def tagged_pids(tag: str) -> list[int]:
     return found
 
 
+def node_pids(tag: str, names: Iterable[str]) -> dict[str, int]:
+    """Return node name -> pid of the tagged processes running one of the installed ``names``."""
+    wanted = set(names)
+    found = {}
+    for pid in tagged_pids(tag):
+        try:
+            argv = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        for arg in argv[:2]:
+            name = os.path.basename(arg.decode(errors='replace'))
+            if name in wanted:
+                found[name] = pid
+    return found
+
+
 def _group_alive(pgid: int) -> bool:
     try:
         os.killpg(pgid, 0)

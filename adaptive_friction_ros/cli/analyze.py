@@ -71,40 +71,32 @@ def write_csv(trace: Any, path: Path) -> Path:
     return path
 
 
-def bag_timing(bag: str | Path) -> dict[str, Any] | None:
+def bag_timing(bag: str | Path, namespace: str = '/') -> dict[str, Any] | None:
     """
     Return the timing of a realtime bag from the recorder's log times (or None).
 
-    ``control_rate_hz`` and ``period_jitter_p99_us`` come from the /effort_commands log
-    times within the span of the states, ``latency_*`` from the log time of each state to
-    the first command logged after it (so they include the recorder's own delivery
-    delay); ``overruns`` counts command periods longer than 1.5 times the median.
+    The rule of :func:`core.alignment.loop_timing` on log times: the commands logged within
+    the span of the states give ``control_rate_hz``, ``period_jitter_p99_us`` and
+    ``overruns`` (against the median period); ``latency_*`` run from each state's stamp to
+    the log time of the first command logged after it (so they include the recorder's own
+    delivery delay).
     """
     from adaptive_friction_ros.bag import read_raw
-    raw = read_raw(bag, topics=['/effort_commands', '/joint_states'])
-    cmd = np.array([m.log_time for m in raw.messages if m.topic == '/effort_commands'],
-                   dtype=np.int64)
-    st = np.array([m.log_time for m in raw.messages if m.topic == '/joint_states'],
-                  dtype=np.int64)
-    if st.size >= 2:        # the run is the span of the states (commands outlive the plant)
-        cmd = cmd[(cmd >= st[0]) & (cmd <= st[-1])]
-    if cmd.size < 3 or st.size < 2:
-        return None
-    periods = np.diff(cmd).astype(float)
-    nominal = float(np.median(periods))
-    if nominal <= 0:
-        return None
-    idx = np.searchsorted(cmd, st, side='left')
-    ok = idx < cmd.size
-    lat = (cmd[idx[ok]] - st[ok]).astype(float) / 1e3
-    return {
-        'control_rate_hz': float(1e9 * (cmd.size - 1) / (cmd[-1] - cmd[0])),
-        'period_jitter_p99_us': float(np.percentile(np.abs(periods - nominal), 99) / 1e3),
-        'latency_p50_us': float(np.percentile(lat, 50)) if lat.size else None,
-        'latency_p99_us': float(np.percentile(lat, 99)) if lat.size else None,
-        'overruns': int(np.count_nonzero(periods > 1.5 * nominal)),
-        'source': 'bag log times',
-    }
+    from adaptive_friction_ros.core.alignment import loop_timing
+    from adaptive_friction_ros.core.topics import EFFORT_COMMANDS, JOINT_STATES
+    from adaptive_friction_ros.bag.decode import stamp_ns
+    from adaptive_friction_ros.bag.types import typestore
+    cmd_topic, state_topic = namespace + EFFORT_COMMANDS, namespace + JOINT_STATES
+    raw = read_raw(bag, topics=[cmd_topic, state_topic])
+    cmd = np.array([m.log_time for m in raw.messages if m.topic == cmd_topic], dtype=np.int64)
+    states = [m for m in raw.messages if m.topic == state_topic]
+    ts = typestore()
+    stamps = np.array([stamp_ns(ts.deserialize_cdr(m.data, 'sensor_msgs/msg/JointState').header)
+                       for m in states], dtype=np.int64)
+    timing = loop_timing(cmd, np.array([m.log_time for m in states], dtype=np.int64), stamps)
+    if timing is not None:
+        timing['source'] = 'bag log times'
+    return timing
 
 
 def _json_default(value: Any) -> Any:
@@ -132,7 +124,7 @@ def analyze(bag: str | Path, out: str | Path, *, csv: bool = False, plots: bool 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     mode = info['mode']
-    timing = bag_timing(bag) if mode == 'realtime' else None
+    timing = bag_timing(bag, info['namespace']) if mode == 'realtime' else None
     metrics = compute_metrics(trace, source='bag', mode=mode, timing=timing)
     files = [out / 'metrics.json']
     (out / 'metrics.json').write_text(

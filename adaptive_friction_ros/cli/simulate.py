@@ -1,7 +1,7 @@
 """
 ``simulate``: run a scenario's closed loop offline (no middleware).
 
-Writes ``OUT/metrics.json`` (DESIGN.md, ``source: "offline"``), ``OUT/trace.npz`` (t, x, v,
+Writes ``OUT/metrics.json`` (docs/CONTRACTS.md, ``source: "offline"``), ``OUT/trace.npz`` (t, x, v,
 xd, khat, kc, u per joint) and PNG figures (tracking, khat against kc, effort, error).
 """
 

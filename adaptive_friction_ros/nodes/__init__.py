@@ -1,7 +1,9 @@
 """
-ROS 2 nodes: thin adapters between topics/parameters/services and the numerical core.
+The ROS 2 nodes: thin adapters between topics, parameters and services and the core.
 
-Every node module holds one small node class and a ``main(args=None)``; the shared
-plumbing (QoS profiles, parameter declaration from :mod:`adaptive_friction_ros.core.params`,
-diagnostics, message conversions, the spin loop) is in :mod:`adaptive_friction_ros.nodes.common`.
+One node class per module, each a :class:`~adaptive_friction_ros.ros.loop_node.LoopNode`
+with a ``main(args=None)``: :mod:`.reference`, :mod:`.estimator`, :mod:`.controller`,
+:mod:`.recorder` (the plant node is :mod:`sim_plant.plant_node`).  The shared plumbing is in
+:mod:`adaptive_friction_ros.ros`; the launcher, which is not a node, in
+:mod:`adaptive_friction_ros.launch`.
 """

@@ -1,27 +1,42 @@
 """
-The ``controller`` node: every control law of the core, publishing ``/effort_commands``.
+The ``controller`` node: every control law of the core, publishing effort commands.
 
-Subscribes ``/joint_states``, ``/reference`` and ``/friction_estimate`` (KEEP_LAST 1:
-latest wins); publishes std_msgs/Float64MultiArray efforts in ``joints`` order (the
-forward_command_controller convention, so it can be remapped onto real hardware).
+Subscribes ``joint_states``, ``reference`` and ``friction_estimate`` (KEEP_LAST 1: the
+latest wins); publishes ``effort_commands`` (std_msgs/Float64MultiArray efforts in ``joints``
+order: the convention of ros2_control's forward_command_controller, so it can be remapped
+onto real hardware).  Every command is finite and within ``effort_limit``.
 
-* ``mode:=realtime``: a fixed-rate timer at ``rate_hz`` uses the latest inputs; a cycle
+* ``mode:=realtime``: a fixed-rate cycle at ``rate_hz`` uses the latest inputs; a cycle
   without a new state counts as a stale input.  Latency = command publish time minus the
   stamp of the state it was built from (the plant stamps states when it samples them).
+  Watchdog: once the loop has run, while the joint state, the estimate or the reference is
+  older than ``state_timeout``, the command is exactly zero effort and /diagnostics reports
+  STALE; control resumes when fresh inputs return (before its first inputs the controller
+  publishes nothing).
 * ``mode:=lockstep``: exactly one command per step, once the node holds that step's state,
   the reference sample of the same stamp and the estimate computed from that state.
 
-``controller/enable_compensation`` (std_srvs/SetBool) switches the khat feed-forward.
+Service ``~/enable_compensation`` (std_srvs/SetBool) switches the khat feed-forward; it is
+blended in or out over ``compensation_ramp`` seconds, so the switch is no effort step.
+``law``, gains, ``model`` and ``sign_mode`` can be changed at run time; the change takes
+effect at the next command.
 """
 
 from __future__ import annotations
 
 import array
+import time
 
 from adaptive_friction_ros.core.control import make_controller
 from adaptive_friction_ros.core.timebase import period_ns
-from adaptive_friction_ros.nodes import common
-from rclpy.node import Node
+from adaptive_friction_ros.core.topics import (EFFORT_COMMANDS, FRICTION_ESTIMATE,
+                                               JOINT_STATES, REFERENCE)
+from adaptive_friction_ros.ros.diagnostics import STALE
+from adaptive_friction_ros.ros.loop_node import LoopNode
+from adaptive_friction_ros.ros.messages import JointOrder, read_array, stamp_to_ns
+from adaptive_friction_ros.ros.qos import publisher_qos, stream_qos
+from adaptive_friction_ros.ros.runner import run_node
+import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
@@ -30,19 +45,12 @@ from trajectory_msgs.msg import JointTrajectory
 _LATENCY_WINDOW = 16384
 
 
-class ControllerNode(Node):
+class ControllerNode(LoopNode):
     """Runs ``Controller.compute`` once per control period (realtime) or step (lockstep)."""
 
+    section = 'controller'
+
     def __init__(self) -> None:
-        super().__init__('controller')
-        self.mode = common.declare_mode(self)
-        values = common.declare_section(self, 'controller', on_change=self._on_params)
-        self.controller = make_controller(values)
-        self.law = values['law']
-        self._values = values
-        self.n = self.controller.n
-        self.matcher = common.JointMatcher(values['joints'])
-        self._retune: dict | None = None
         self._state = None          # (stamp_ns, x, v)
         self._ref = None            # (stamp_ns, (pos, vel, acc))
         self._khat: list[float] | None = None
@@ -53,78 +61,115 @@ class ControllerNode(Node):
         self._latency = array.array('d', bytes(8 * _LATENCY_WINDOW))
         self._n_latency = 0
         self.commands = 0
-        self._out = Float64MultiArray()
-        qos = common.latest_qos(self.mode)
-        self.pub = self.create_publisher(Float64MultiArray, 'effort_commands',
-                                         common.publisher_qos(self.mode))
-        self.create_subscription(JointState, 'joint_states', self._on_state, qos)
-        self.create_subscription(JointTrajectory, 'reference', self._on_reference, qos)
-        self.create_subscription(Float64MultiArray, 'friction_estimate', self._on_estimate, qos)
+        self.compensate: bool | None = None
+        self._weight = 1.0          # share of the feed-forward applied (ramps on a switch)
+        self._arrived = {JOINT_STATES: None, REFERENCE: None, FRICTION_ESTIMATE: None}
+        self.stale: list[str] = []
+        self.watchdog_trips = 0
+        self._running = False       # all inputs have been fresh once
+        super().__init__('controller')
+        values = self.parameters.values
+        self.joints = JointOrder(values['joints'])
+        # every message is checked; realtime acts on the newest good one, lockstep on each
+        qos = stream_qos(self.mode)
+        self.writer = self.create_array_writer(EFFORT_COMMANDS, publisher_qos(self.mode),
+                                               len(values['joints']))
+        self._zero = [0.0] * len(values['joints'])
+        self.create_subscription(JointState, JOINT_STATES, self._on_state, qos)
+        self.create_subscription(JointTrajectory, REFERENCE, self._on_reference, qos)
+        self.create_subscription(Float64MultiArray, FRICTION_ESTIMATE, self._on_estimate, qos)
         self.create_service(SetBool, '~/enable_compensation', self._on_enable)
-        realtime = self.mode == 'realtime'
-        self.diag = common.DiagnosticsReporter(
-            self, nominal_rate_hz=values['rate_hz'] if realtime else None, extra=self._extra)
-        if realtime:
-            self.timer = common.create_fixed_rate(self, period_ns(values['rate_hz']),
-                                                  self._on_timer)
-        self.get_logger().info(f'controller {self.controller.label} joints={values["joints"]}')
+        if self.mode == 'realtime':
+            self.timer = self.create_cycle(period_ns(values['rate_hz']), self._on_timer)
+        self.get_logger().info(f'controller {self.controller.label} joints={values["joints"]} '
+                               f'mode={self.mode}')
 
-    # -- parameters and services --------------------------------------------------------
-    def _on_params(self, values: dict) -> None:
-        self._retune = values
+    # -- LoopNode ----------------------------------------------------------------------------
+    def build(self, values: dict):  # noqa: D102
+        return make_controller(values)
 
-    def _apply_retune(self) -> None:
-        values, self._retune = self._retune, None
-        compensate_changed = values['compensate'] != self._values['compensate']
-        self._values = values
-        if values['law'] != self.law:
-            compensate = self.controller.compensate
+    def configure(self, values: dict) -> None:  # noqa: D102
+        self.controller = make_controller(values)
+        self.compensate = bool(values['compensate'])
+        self._weight = 1.0 if self.compensate else 0.0
+        self._setup(values)
+
+    def _setup(self, values: dict) -> None:
+        # the feed-forward is applied as khat scaled by the ramp weight, so the core law
+        # always compensates (weight 1 gives exactly the core's command)
+        self.controller.compensate = True
+        self.timeout_ns = int(values['state_timeout'] * 1e9)
+        period = 1.0 / values['rate_hz']
+        ramp = values['compensation_ramp']
+        self._ramp_step = 1.0 if ramp <= period else period / ramp
+
+    def reconfigure(self, values: dict, changed: set[str]) -> None:  # noqa: D102
+        if 'law' in changed and values['law'] != self.controller.law:
             self.controller = make_controller(values)
-            self.controller.compensate = compensate
-            self.law = values['law']
         else:
             self.controller.retune(values)
-        if compensate_changed:  # else keep what enable_compensation set
-            self.controller.compensate = values['compensate']
+        if 'compensate' in changed:      # else keep what enable_compensation set
+            self.compensate = bool(values['compensate'])
+        self._setup(values)
 
+    def status(self):  # noqa: D102
+        level, message, _ = super().status()
+        if self.stale:
+            level, message = STALE, 'zero effort: no fresh ' + ', '.join(self.stale)
+        n = min(self._n_latency, _LATENCY_WINDOW)
+        extra = {'commands': self.commands, 'compensation': self.compensate,
+                 'compensation_weight': self._weight, 'law': self.controller.law,
+                 'latency_samples': n, 'watchdog_trips': self.watchdog_trips}
+        if n:
+            lat = np.frombuffer(self._latency, dtype=np.float64, count=n)
+            extra['latency_p50_us'] = float(np.percentile(lat, 50.0))
+            extra['latency_p99_us'] = float(np.percentile(lat, 99.0))
+        return level, message, extra
+
+    # -- services and inputs -------------------------------------------------------------------
     def _on_enable(self, request, response):
-        self.controller.compensate = bool(request.data)
+        self.compensate = bool(request.data)
         response.success = True
         response.message = 'compensation ' + ('enabled' if request.data else 'disabled')
         self.get_logger().info(response.message)
         return response
 
-    # -- inputs ------------------------------------------------------------------------------
     def _on_state(self, msg: JointState) -> None:
-        state = self.matcher.joint_state(msg)
+        state = self.parse(JOINT_STATES, self.joints.joint_state, msg)
         if state is None:
-            self.diag.rejected_messages += 1
             return
-        self._state = (common.stamp_to_ns(msg.header.stamp), state[0], state[1])
+        stamp = stamp_to_ns(msg.header.stamp)
+        if not self.newer(JOINT_STATES, stamp):
+            return
+        self._state = (stamp, state[0], state[1])
+        self._arrived[JOINT_STATES] = time.monotonic_ns()
         self._n_states += 1
         if self.mode == 'lockstep':
             self._lockstep()
 
     def _on_reference(self, msg: JointTrajectory) -> None:
-        sample = self.matcher.trajectory_point(msg)
+        sample = self.parse(REFERENCE, self.joints.trajectory_point, msg)
         if sample is None:
-            self.diag.rejected_messages += 1
             return
-        self._ref = (common.stamp_to_ns(msg.header.stamp), sample)
+        stamp = stamp_to_ns(msg.header.stamp)
+        if not self.newer(REFERENCE, stamp):
+            return
+        self._ref = (stamp, sample)
+        self._arrived[REFERENCE] = time.monotonic_ns()
         if self.mode == 'lockstep':
             self._lockstep()
 
     def _on_estimate(self, msg: Float64MultiArray) -> None:
-        khat = common.array_values(msg, self.n)
+        khat = self.parse(FRICTION_ESTIMATE, read_array, msg, len(self.joints.joints))
         if khat is None:
-            self.diag.rejected_messages += 1
             return
         self._khat = khat
+        self._arrived[FRICTION_ESTIMATE] = time.monotonic_ns()
         self._n_estimates += 1
         if self.mode == 'lockstep':
             self._lockstep()
 
-    # -- control -----------------------------------------------------------------------------
+    # -- control -------------------------------------------------------------------------------
     def _lockstep(self) -> None:
         state, ref = self._state, self._ref
         if (state is None or ref is None or self._khat is None
@@ -132,15 +177,36 @@ class ControllerNode(Node):
                 or self._last_cmd_stamp == state[0]):
             return
         self._last_cmd_stamp = state[0]
+        self.diagnostics.tick()
         self._command(state, ref[1])
 
+    def _watchdog(self) -> bool:
+        """Return whether every input is fresh; else record which are stale."""
+        now = time.monotonic_ns()
+        stale = [topic for topic, t in self._arrived.items()
+                 if t is None or (self.timeout_ns and now - t > self.timeout_ns)]
+        if stale and not self.stale and self._running:
+            self.watchdog_trips += 1
+            trips = self.log_due('watchdog', self.watchdog_trips)
+            if trips:
+                self.get_logger().warning(f'no fresh {", ".join(stale)}: zero effort until '
+                                          f'fresh inputs return ({self.watchdog_trips} trips '
+                                          f'so far, {trips} since the last line)')
+        self.stale = stale
+        if not stale:
+            self._running = True
+        return not stale
+
     def _on_timer(self) -> None:
-        self.diag.tick()
+        self.diagnostics.tick()
         state, ref = self._state, self._ref
-        if state is None or ref is None or self._khat is None:
+        if not self._watchdog():
+            # zero effort once the loop has run; before its first inputs nothing to command
+            if self._running and self.writer.publish_values(self._zero):
+                self.commands += 1
             return
         if self._used_state == self._n_states:
-            self.diag.stale_inputs += 1
+            self.diagnostics.stale_inputs += 1
         self._used_state = self._n_states
         self._command(state, ref[1])
         latency = self.get_clock().now().nanoseconds - state[0]
@@ -148,27 +214,23 @@ class ControllerNode(Node):
         self._n_latency += 1
 
     def _command(self, state, ref) -> None:
-        if self._retune is not None:
-            self._apply_retune()
-        if self.mode == 'lockstep':
-            self.diag.tick()
-        u = self.controller.compute(x=state[1], v=state[2], ref=ref, khat=self._khat)
+        self.begin_cycle()
+        target = 1.0 if self.compensate else 0.0
+        if self._weight != target:
+            step = self._ramp_step
+            self._weight = min(target, self._weight + step) if target > self._weight \
+                else max(target, self._weight - step)
+        khat = self._khat if self._weight == 1.0 else [self._weight * k for k in self._khat]
+        u = self.controller.compute(x=state[1], v=state[2], ref=ref, khat=khat)
         if self.controller.saturated:
-            self.diag.saturated += 1
-        self.pub.publish(common.array_msg(u, self._out))
-        self.commands += 1
-
-    def _extra(self) -> dict:
-        n = min(self._n_latency, _LATENCY_WINDOW)
-        lat = list(self._latency[:n])
-        return {'commands': self.commands, 'compensation': self.controller.compensate,
-                'latency_p50_us': common.percentile(lat, 50.0),
-                'latency_p99_us': common.percentile(lat, 99.0), 'latency_samples': n}
+            self.diagnostics.saturated += 1
+        if self.writer.publish_values(u):
+            self.commands += 1
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the controller node until Ctrl-C."""
-    return common.run_node(ControllerNode, args)
+    return run_node(ControllerNode, args, doc=__doc__)
 
 
 if __name__ == '__main__':

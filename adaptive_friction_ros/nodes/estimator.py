@@ -1,133 +1,213 @@
 """
-The ``estimator`` node: every friction estimator of the core on ``/friction_estimate``.
+The ``estimator`` node: every friction estimator of the core, publishing khat.
 
-Subscribes ``/joint_states`` (every state is processed, with the stamped dt between
-states) and, for the laws that need it (periodic, state_periodic, gradient), ``/reference``.
-Publishes khat per joint (std_msgs/Float64MultiArray, ``joints`` order) once per processed
-state.  ``estimator/reset`` (std_srvs/Trigger) returns to the initial estimate.
+Subscribes ``joint_states`` (every state is processed, with the stamped dt between states)
+and ``reference`` (used by the laws that need it: periodic, state_periodic, gradient).
+Publishes ``friction_estimate`` (std_msgs/Float64MultiArray, khat per joint in ``joints``
+order) once per processed state.  Service ``~/reset`` (std_srvs/Trigger) returns to the
+initial estimate.
 
-In lockstep a state is processed only with the reference sample of the same stamp; in
-realtime the latest reference is used.  The estimator time is ``stamp - first stamp``.
+In lockstep a state is processed only with the reference sample of the same stamp (when the
+law needs one); in realtime the latest reference is used.  The estimator's time is
+``stamp - first stamp``.  In realtime a gap between states longer than ``state_timeout``
+(the plant restarted, the graph stalled) is not integrated as one step: the estimator
+starts again from the current estimate.  ``~/reset`` moves the published estimate to
+``khat_initial`` over ``reset_ramp`` seconds (no effort step).  An estimate that stays at
+``khat_max`` longer than ``pinned_timeout`` is an ERROR on /diagnostics.
+
+``law``, ``shape``, ``model``, gains and every other parameter can be changed at run time
+(``ros2 param set``); the change takes effect before the next state, and a new law starts
+from the current estimate.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from typing import Sequence
 
 from adaptive_friction_ros.core.estimators import make_estimator
 from adaptive_friction_ros.core.timebase import seconds
-from adaptive_friction_ros.nodes import common
-from rclpy.node import Node
+from adaptive_friction_ros.core.topics import FRICTION_ESTIMATE, JOINT_STATES, REFERENCE
+from adaptive_friction_ros.ros.diagnostics import ERROR
+from adaptive_friction_ros.ros.loop_node import LoopNode
+from adaptive_friction_ros.ros.messages import JointOrder, stamp_to_ns
+from adaptive_friction_ros.ros.qos import publisher_qos, stream_qos
+from adaptive_friction_ros.ros.runner import run_node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 
-class EstimatorNode(Node):
+class EstimatorNode(LoopNode):
     """Runs ``Estimator.update`` once per received joint state."""
 
+    section = 'estimator'
+
     def __init__(self) -> None:
-        super().__init__('estimator')
-        self.mode = common.declare_mode(self)
-        values = common.declare_section(self, 'estimator', on_change=self._on_params)
-        self.estimator = make_estimator(values)
-        self.law = values['law']
-        self.n = self.estimator.n
-        self.matcher = common.JointMatcher(values['joints'])
-        self._retune: dict | None = None
         self._states: deque = deque()
         self._refs: dict[int, tuple] = {}
         self._latest_ref: tuple | None = None
         self._epoch_ns: int | None = None
         self._last_ns: int | None = None
         self.processed = 0
-        self._out = Float64MultiArray()
-        self.pub = self.create_publisher(Float64MultiArray, 'friction_estimate',
-                                         common.publisher_qos(self.mode))
-        self.create_subscription(JointState, 'joint_states', self._on_state,
-                                 common.stream_qos(self.mode))
-        self._ref_sub = None
-        self._ensure_reference_sub()
+        self.gaps = 0
+        self._ramp: tuple[list[float], int, int] | None = None   # (from, start ns, length ns)
+        self._pinned_since: list[int | None] = []
+        self._now_ns = 0
+        super().__init__('estimator')
+        self.joints = JointOrder(self.parameters.values['joints'])
+        self.writer = self.create_array_writer(FRICTION_ESTIMATE, publisher_qos(self.mode),
+                                               len(self.joints.joints))
+        self.create_subscription(JointState, JOINT_STATES, self._on_state,
+                                 stream_qos(self.mode))
+        self.create_subscription(JointTrajectory, REFERENCE, self._on_reference,
+                                 stream_qos(self.mode))
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self.diag = common.DiagnosticsReporter(self, nominal_rate_hz=None, extra=lambda: {
-            'processed': self.processed,
-            'khat': ' '.join(f'{k:.6g}' for k in self.estimator.khat)})
-        self.get_logger().info(f'estimator {self.estimator.label} joints={values["joints"]}')
+        self.get_logger().info(f'estimator {self.estimator.label} joints={self.joints.joints} '
+                               f'mode={self.mode}')
 
-    def _ensure_reference_sub(self) -> None:
-        if self.estimator.needs_reference and self._ref_sub is None:
-            self._ref_sub = self.create_subscription(
-                JointTrajectory, 'reference', self._on_reference, common.stream_qos(self.mode))
+    # -- LoopNode ----------------------------------------------------------------------------
+    def build(self, values: dict):  # noqa: D102
+        return make_estimator(values)
 
-    def _on_params(self, values: dict) -> None:
-        self._retune = values
+    def configure(self, values: dict) -> None:  # noqa: D102
+        self.estimator = make_estimator(values)
+        self._limits(values)
 
-    def _apply_retune(self) -> None:
-        values, self._retune = self._retune, None
-        if values['law'] != self.law:
+    def _limits(self, values: dict) -> None:
+        self.gap_ns = int(values['state_timeout'] * 1e9) if self.mode == 'realtime' else 0
+        self.pinned_ns = int(values['pinned_timeout'] * 1e9)
+        self.reset_ramp_ns = int(values['reset_ramp'] * 1e9)
+        self.khat_max = list(values['khat_max'])
+        self._pinned_since = [None] * len(values['joints'])
+
+    def reconfigure(self, values: dict, changed: set[str]) -> None:  # noqa: D102
+        self._limits(values)
+        if 'law' in changed and values['law'] != self.estimator.law:
+            old = self.estimator.label
             self.estimator = make_estimator(values, initial=self.estimator.khat)
-            self.law = values['law']
-            self._ensure_reference_sub()
+            self.get_logger().info(f'law switched from {old} to {self.estimator.label}, '
+                                   f'starting from khat {self.estimator.khat}')
         else:
             self.estimator.retune(values)
 
+    def status(self):  # noqa: D102
+        level, message, _ = super().status()
+        pinned = self._pinned_joints()
+        if pinned:
+            level, message = ERROR, f'khat pinned at khat_max on {", ".join(pinned)}'
+        return level, message, {'processed': self.processed, 'law': self.estimator.law,
+                                'gaps': self.gaps,
+                                'khat': ' '.join(f'{k:.6g}' for k in self.estimator.khat)}
+
+    def _pinned_joints(self) -> list[str]:
+        if not self.pinned_ns:
+            return []
+        return [self.joints.joints[i] for i, since in enumerate(self._pinned_since)
+                if since is not None and self._now_ns - since >= self.pinned_ns]
+
+    # -- inputs -------------------------------------------------------------------------------
     def _on_reset(self, request, response):
+        held = list(self._published())
         self.estimator.reset()
+        if self.reset_ramp_ns and self._last_ns is not None:
+            self._ramp = (held, self._last_ns, self.reset_ramp_ns)
         response.success, response.message = True, 'estimate reset to khat_initial'
-        self.get_logger().info('estimate reset')
+        self.get_logger().info('estimate reset' + (
+            f' (published estimate ramps over {self.reset_ramp_ns / 1e9:g} s)'
+            if self._ramp else ''))
         return response
 
+    def _published(self, stamp: int | None = None) -> list[float]:
+        """Return the estimate to publish: the estimator's, blended in after a reset."""
+        khat = self.estimator.khat
+        if self._ramp is None:
+            return khat
+        held, start, length = self._ramp
+        w = 1.0 if stamp is None else (stamp - start) / length
+        if w >= 1.0:
+            self._ramp = None
+            return khat
+        w = max(w, 0.0)
+        return [(1.0 - w) * h + w * k for h, k in zip(held, khat)]
+
     def _on_reference(self, msg: JointTrajectory) -> None:
-        sample = self.matcher.trajectory_point(msg)
+        sample = self.parse(REFERENCE, self.joints.trajectory_point, msg)
         if sample is None:
-            self.diag.rejected_messages += 1
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        if not self.newer(REFERENCE, stamp):
             return
         if self.mode == 'lockstep':
-            self._refs[common.stamp_to_ns(msg.header.stamp)] = sample
+            if self._last_ns is None or stamp > self._last_ns:  # older steps are done
+                self._refs[stamp] = sample
             self._process()
         else:
             self._latest_ref = sample
 
     def _on_state(self, msg: JointState) -> None:
-        state = self.matcher.joint_state(msg, need_effort=True)
+        state = self.parse(JOINT_STATES, self.joints.joint_state, msg, need_effort=True)
         if state is None:
-            self.diag.rejected_messages += 1
             return
-        self._states.append((common.stamp_to_ns(msg.header.stamp), state))
+        stamp = stamp_to_ns(msg.header.stamp)
+        if not self.newer(JOINT_STATES, stamp):
+            return   # out of order or repeated: not a step
+        self._states.append((stamp, state))
         self._process()
+
+    # -- estimation ---------------------------------------------------------------------------
+    def _reference_for(self, stamp: int) -> tuple | None:
+        if self.mode == 'lockstep':
+            return self._refs.get(stamp)
+        return self._latest_ref
 
     def _process(self) -> None:
         while self._states:
             stamp, (x, v, u) = self._states[0]
-            ref = None
-            if self.estimator.needs_reference:
+            self.begin_cycle()                   # a law switch decides what the step needs
+            ref = self._reference_for(stamp)
+            if self.estimator.needs_reference and ref is None:
                 if self.mode == 'lockstep':
-                    ref = self._refs.pop(stamp, None)
-                else:
-                    ref = self._latest_ref
-                if ref is None:
-                    return  # wait for this step's reference sample
-            self._states.popleft()
-            if self._retune is not None:
-                self._apply_retune()
-            if self._epoch_ns is None:
-                self._epoch_ns = stamp
-            if self._last_ns is not None and stamp <= self._last_ns:
-                self.diag.rejected_messages += 1  # out of order / duplicate: not a step
+                    return                       # wait for this step's reference sample
+                self._states.popleft()           # realtime: no reference yet, hold khat
+                self.diagnostics.stale_inputs += 1
+                self.writer.publish_values(self._published(stamp))
                 continue
-            dt = 0.0 if self._last_ns is None else seconds(stamp - self._last_ns)
-            self._last_ns = stamp
-            self.diag.tick()
-            khat = self.estimator.update(t=seconds(stamp - self._epoch_ns), dt=dt, x=x, v=v,
-                                         u=u, ref=ref)
-            self.processed += 1
-            self.pub.publish(common.array_msg(khat, self._out))
+            self._states.popleft()
+            self._refs.pop(stamp, None)
+            self._step(stamp, x, v, u, ref)
+
+    def _step(self, stamp: int, x: Sequence[float], v: Sequence[float], u: Sequence[float],
+              ref: tuple | None) -> None:
+        if self._epoch_ns is None:
+            self._epoch_ns = stamp
+        dt = 0.0 if self._last_ns is None else seconds(stamp - self._last_ns)
+        if self.gap_ns and self._last_ns is not None and stamp - self._last_ns > self.gap_ns:
+            # not one step: the estimator starts again from the current estimate
+            self.estimator.restart()
+            dt = 0.0
+            self.gaps += 1
+            self.get_logger().warning(f'{(stamp - self._last_ns) / 1e9:.3g} s without a '
+                                      'state: estimation starts again from the current '
+                                      'estimate')
+        self._last_ns = stamp
+        self.diagnostics.tick()
+        self.estimator.update(t=seconds(stamp - self._epoch_ns), dt=dt, x=x, v=v, u=u, ref=ref)
+        self.processed += 1
+        self._now_ns = stamp
+        khat = self._published(stamp)
+        for i, k in enumerate(khat):
+            at_max = k >= self.khat_max[i]
+            if not at_max:
+                self._pinned_since[i] = None
+            elif self._pinned_since[i] is None:
+                self._pinned_since[i] = stamp
+        self.writer.publish_values(khat)
 
 
 def main(args: list[str] | None = None) -> int:
     """Run the estimator node until Ctrl-C."""
-    return common.run_node(EstimatorNode, args)
+    return run_node(EstimatorNode, args, doc=__doc__)
 
 
 if __name__ == '__main__':

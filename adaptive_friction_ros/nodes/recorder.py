@@ -1,21 +1,21 @@
 """
-Recorder node: writes every message of the run's topics into a rosbag2 (mcap) bag.
+The ``recorder`` node: writes every message of the run's topics into a rosbag2 (mcap) bag.
 
-Parameters: ``output`` (bag directory; a new or empty directory; default
-``rosbag2_YYYY_MM_DD-HH_MM_SS`` in the working directory), ``topics`` (string array; default
-the DESIGN.md table), ``scenario`` (optional name or YAML path, stored as custom metadata
-with the joints, the node parameters and the estimator/controller labels), ``metadata``
-(JSON object of extra custom metadata), ``mode`` (realtime | lockstep; with
-``use_sim_time:=true`` and no explicit mode, lockstep), ``flush_interval`` (s of wall time
-between chunk flushes).  The parameters of the graph's ``plant``, ``reference``,
-``estimator`` and ``controller`` nodes are read through their parameter services once they
-appear (they override the scenario file's), so ``analyze`` knows the run's reference,
-units and labels.
+Parameters (docs/PARAMETERS.md): ``output`` (a new or empty bag directory; default
+``rosbag2_YYYY_MM_DD-HH_MM_SS`` in the working directory), ``topics`` (default: every topic of
+the interface contract, relative names resolved in the node's namespace), ``scenario``
+(stored as custom metadata with the joints, the node parameters and the labels),
+``metadata`` (a JSON object of extra custom metadata), ``mode`` (auto = lockstep with
+``use_sim_time:=true``), ``flush_interval``.  The parameters of the graph's ``plant``,
+``reference``, ``estimator`` and ``controller`` nodes (in the recorder's namespace) are read
+through their parameter services once they appear and override the scenario file's, so
+``analyze`` knows the run's reference, units and labels.
 
 Subscriptions are RELIABLE with a deep queue and ``raw=True``: the CDR bytes are written as
 received (no re-serialisation) with the node clock's time (sim time with use_sim_time) as
 log time.  On SIGINT / SIGTERM the recorder drains what is still queued, then closes the
-bag (summary, footer, metadata.yaml) and logs the message count per topic.
+bag (summary, footer, metadata.yaml) and logs the message count per topic; a second signal
+closes at once.
 """
 
 from __future__ import annotations
@@ -23,36 +23,29 @@ from __future__ import annotations
 import importlib
 import json
 from pathlib import Path
-import signal
-import threading
 import time
 from typing import Any
 
-from adaptive_friction_ros.bag import (BagError, BagWriter, DEFAULT_TOPICS, make_qos,
-                                       normalize_type, qos_from_rclpy)
-from adaptive_friction_ros.core.params import ParameterError
-from adaptive_friction_ros.nodes.common import DiagnosticsReporter, MODES, recorder_qos, \
-    run_node
-from rcl_interfaces.msg import ParameterDescriptor
+from adaptive_friction_ros.bag import (BagError, BagWriter, make_qos, normalize_type,
+                                       qos_from_rclpy)
+from adaptive_friction_ros.core.params import LOOP_SECTIONS, SECTIONS, validate_section
+from adaptive_friction_ros.core.paramspec import ParameterError
+from adaptive_friction_ros.core.topics import DIAGNOSTICS, TOPIC_TYPES
+from adaptive_friction_ros.ros.loop_node import LoopNode
+from adaptive_friction_ros.ros.qos import recorder_qos
+from adaptive_friction_ros.ros.runner import run_node
 from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
-#: Topics published by transient-local writers in lockstep (all but /diagnostics).
-_LOCKSTEP_LATCHED = set(DEFAULT_TOPICS) - {'/diagnostics'}
-#: Graph nodes whose parameters describe the run (node name = core parameter section).
-_SECTIONS = ('plant', 'reference', 'estimator', 'controller')
 _DRAIN_QUIET_S, _DRAIN_MAX_S = 0.3, 5.0
 
 
 def section_metadata(sections: dict[str, dict]) -> dict[str, str]:
     """Return custom metadata from validated core sections (joints, dt, params, labels)."""
     from adaptive_friction_ros.core.timebase import period_ns
-    data: dict[str, str] = {}
-    for name, values in sections.items():
-        data[name] = json.dumps(values)
+    data: dict[str, str] = {name: json.dumps(values) for name, values in sections.items()}
     plant = sections.get('plant')
     if plant:
         data['joints'] = json.dumps(list(plant['joints']))
@@ -73,7 +66,7 @@ def scenario_metadata(scenario: str) -> dict[str, str]:
     """Return the custom metadata of a scenario; raises ScenarioError when it cannot load."""
     from adaptive_friction_ros.core.scenarios import load_scenario
     scn = load_scenario(scenario)
-    data = section_metadata({s: scn.params[s] for s in _SECTIONS})
+    data = section_metadata({s: scn.params[s] for s in LOOP_SECTIONS})
     data.update({'scenario': scn.name, 'joints': json.dumps(scn.joints),
                  'dt_ns': str(scn.dt_ns)})
     return data
@@ -84,54 +77,27 @@ def _message_class(msgtype: str) -> Any:
     return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
 
 
-class Recorder(Node):
+class Recorder(LoopNode):
     """Subscribe raw to the configured topics and append every message to a bag."""
+
+    section = 'recorder'
 
     def __init__(self) -> None:
         super().__init__('recorder')
+        values = self.parameters.values
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        mode = self.declare_parameter('mode', '', ParameterDescriptor(
-            description='Timing mode of the run: realtime or lockstep (default: lockstep '
-                        'when use_sim_time is true, else realtime).', read_only=True)).value
-        if not mode:
-            mode = 'lockstep' if self.get_parameter('use_sim_time').value else 'realtime'
-        if mode not in MODES:
-            raise ParameterError('mode', f'{mode!r} is not one of realtime, lockstep')
-        self.mode = mode
-        output = self.declare_parameter('output', '', ParameterDescriptor(
-            description='Bag directory to create (must not exist or be empty).',
-            read_only=True)).value
-        topics = self.declare_parameter('topics', list(DEFAULT_TOPICS), ParameterDescriptor(
-            description='Topics to record.', read_only=True)).value
-        scenario = self.declare_parameter('scenario', '', ParameterDescriptor(
-            description='Scenario name or YAML path, stored as bag metadata.',
-            read_only=True)).value
-        extra = self.declare_parameter('metadata', '', ParameterDescriptor(
-            description='JSON object of extra custom metadata.', read_only=True)).value
-        flush = self.declare_parameter('flush_interval', 1.0, ParameterDescriptor(
-            description='Wall time between chunk flushes to disk, s. Range: (0, 60].',
-            read_only=True)).value
-        if not 0.0 < float(flush) <= 60.0:
-            raise ParameterError('flush_interval', f'{flush} is not in (0, 60]')
-        output = output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-        custom: dict[str, str] = {'mode': self.mode}
-        if scenario:
+        output = values['output'] or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+        custom: dict[str, str] = {'mode': self.mode, 'namespace': self.get_namespace()}
+        if values['scenario']:
             try:
-                custom.update(scenario_metadata(scenario))
+                custom.update(scenario_metadata(values['scenario']))
             except Exception as exc:  # noqa: B902 -- metadata is best effort
-                custom['scenario'] = Path(scenario).stem
-                self.get_logger().warning(f'scenario {scenario!r} not loaded for the bag '
-                                          f'metadata: {exc}')
-        if extra:
-            try:
-                more = json.loads(extra)
-                if not isinstance(more, dict):
-                    raise ValueError('not a JSON object')
-            except ValueError as exc:
-                raise ParameterError('metadata', f'invalid JSON object: {exc}') from None
-            custom.update({str(k): v if isinstance(v, str) else json.dumps(v)
-                           for k, v in more.items()})
-        self.writer = BagWriter(output, custom_data=custom, flush_interval_s=float(flush))
+                custom['scenario'] = Path(values['scenario']).stem
+                self.get_logger().warning(f'scenario {values["scenario"]!r} not loaded for '
+                                          f'the bag metadata: {exc}')
+        custom.update(self._extra_metadata(values['metadata']))
+        self.writer = BagWriter(output, custom_data=custom,
+                                flush_interval_s=values['flush_interval'])
         try:
             self.writer.open()
         except BagError as exc:
@@ -139,31 +105,44 @@ class Recorder(Node):
         self.output = Path(output)
         self._subs: dict[str, Any] = {}
         self._types: dict[str, str] = {}
-        self._pending = [normalize_topic(t) for t in topics]
+        self._pending = [self.resolve_topic_name(t) for t in values['topics']]
+        self._latched = {self.resolve_topic_name(name) for name in TOPIC_TYPES
+                         if name != DIAGNOSTICS}
         self._subscribe_known()
         # graph polling and draining run on the steady clock (sim time stops with the plant)
         self._graph_timer = self.create_timer(0.2, self._poll_graph, clock=steady)
         # the live nodes' parameters win over the scenario file (--params, overrides)
-        self._params: dict[str, dict | None] = dict.fromkeys(_SECTIONS)
+        self._params: dict[str, dict | None] = dict.fromkeys(LOOP_SECTIONS)
         self._param_clients: dict[str, Any] = {}
         self._param_futures: dict[str, Any] = {}
-        self.diagnostics = DiagnosticsReporter(self, nominal_rate_hz=None, extra=self._extra)
         self._last_msg = time.monotonic()
         self._stop_since: float | None = None
-        self.done = False
-        if threading.current_thread() is threading.main_thread():
-            # a flag, not an exception: a signal never interrupts a half-written record
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                signal.signal(sig, self._on_signal)
         self._drain_timer = self.create_timer(0.05, self._check_drain, clock=steady)
         self.get_logger().info(f'recording {len(self._pending) + len(self._subs)} topics '
                                f'to {self.output} (mode {self.mode})')
 
-    def _on_signal(self, signum: int, _frame: Any) -> None:
+    def timing_mode(self, values: dict) -> str:  # noqa: D102
+        if values['mode'] != 'auto':
+            return values['mode']
+        return 'lockstep' if self.get_parameter('use_sim_time').value else 'realtime'
+
+    @staticmethod
+    def _extra_metadata(text: str) -> dict[str, str]:
+        if not text:
+            return {}
+        try:
+            more = json.loads(text)
+            if not isinstance(more, dict):
+                raise ValueError('not a JSON object')
+        except ValueError as exc:
+            raise ParameterError('metadata', f'invalid JSON object: {exc}') from None
+        return {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in more.items()}
+
+    # -- stopping: drain first -------------------------------------------------------------
+    def on_signal(self, signum: int) -> None:  # noqa: D102
         if self._stop_since is None:
             self._stop_since = time.monotonic()
-            self.get_logger().info(f'{signal.Signals(signum).name}: draining, then closing '
-                                   'the bag')
+            self.get_logger().info('stop requested: draining, then closing the bag')
         else:
             self.done = True     # a second signal: close now
 
@@ -175,11 +154,11 @@ class Recorder(Node):
                 or now - self._stop_since >= _DRAIN_MAX_S):
             self.done = True
 
-    # -- subscriptions
+    # -- subscriptions ---------------------------------------------------------------------
     def _qos(self, topic: str) -> QoSProfile:
         qos = recorder_qos()
-        if self.mode == 'lockstep' and topic in _LOCKSTEP_LATCHED:
-            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        if self.mode == 'lockstep' and topic in self._latched:
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL   # the lockstep writers latch
         return qos
 
     def _subscribe(self, topic: str, msgtype: str) -> None:
@@ -190,9 +169,10 @@ class Recorder(Node):
             self._qos(topic), raw=True)
 
     def _subscribe_known(self) -> None:
+        known = {self.resolve_topic_name(name): msgtype for name, msgtype in TOPIC_TYPES.items()}
         for topic in list(self._pending):
-            if topic in DEFAULT_TOPICS:
-                self._subscribe(topic, DEFAULT_TOPICS[topic])
+            if topic in known:
+                self._subscribe(topic, known[topic])
                 self._pending.remove(topic)
 
     def _poll_graph(self) -> None:
@@ -211,13 +191,12 @@ class Recorder(Node):
 
     def _poll_params(self) -> None:
         """Ask each run node for its parameters once (for the bag's custom metadata)."""
-        from adaptive_friction_ros.core.params import SECTIONS
         for section, values in self._params.items():
             if values is not None or section in self._param_futures:
                 continue
             client = self._param_clients.get(section)
             if client is None:
-                client = self.create_client(GetParameters, f'/{section}/get_parameters')
+                client = self.create_client(GetParameters, f'{section}/get_parameters')
                 self._param_clients[section] = client
             if not client.service_is_ready():
                 continue
@@ -228,21 +207,20 @@ class Recorder(Node):
                 lambda fut, section=section, names=names: self._on_params(section, names, fut))
 
     def _on_params(self, section: str, names: list[str], future: Any) -> None:
-        from adaptive_friction_ros.core.params import validate_section
         try:
             raw = {n: parameter_value_to_python(v)
                    for n, v in zip(names, future.result().values)}
             values = validate_section(section, {k: list(v) if isinstance(v, tuple) else v
                                                 for k, v in raw.items()})
         except Exception as exc:  # noqa: B902 -- metadata is best effort
-            self.get_logger().warning(f'parameters of /{section} not usable: {exc}')
+            self.get_logger().warning(f'parameters of {section} not usable: {exc}')
             self._params[section] = {}
             return
         self._params[section] = values
         self.writer.update_custom_data(section_metadata({section: values}))
-        self.get_logger().info(f'stored the parameters of /{section} in the bag metadata')
+        self.get_logger().info(f'stored the parameters of {section} in the bag metadata')
 
-    # -- messages
+    # -- messages ----------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.writer.closed:
             return
@@ -252,16 +230,19 @@ class Recorder(Node):
             qos = [qos_from_rclpy(i.qos_profile) for i in infos] or [make_qos()]
             self.writer.add_topic(topic, self._types[topic], qos=qos)
         self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+        self.diagnostics.cycles += 1
 
-    def _extra(self) -> dict:
+    def status(self):  # noqa: D102
+        level, message, _ = super().status()
         counts = self.writer.counts
-        out: dict[str, Any] = {'messages': sum(counts.values()),
-                               'bytes': self.writer.payload_bytes, 'topics': len(counts)}
-        out['metadata_pending'] = sum(1 for v in self._params.values() if v is None)
-        out.update({f'count {t}': c for t, c in counts.items()})
-        return out
+        extra: dict[str, Any] = {'messages': sum(counts.values()),
+                                 'bytes': self.writer.payload_bytes, 'topics': len(counts),
+                                 'metadata_pending': sum(1 for v in self._params.values()
+                                                         if v is None)}
+        extra.update({f'count {t}': c for t, c in counts.items()})
+        return level, message, extra
 
-    def close(self) -> None:
+    def close(self, **kwargs: Any) -> None:
         """Close the bag and log what was written (idempotent)."""
         if self.writer.closed:
             return
@@ -271,23 +252,10 @@ class Recorder(Node):
         self.get_logger().info(f'closed bag {self.output}: {sum(counts.values())} messages '
                                f'({text})')
 
-    def destroy_node(self) -> None:
-        """Close the bag, then destroy the node."""
-        try:
-            self.close()
-        finally:
-            super().destroy_node()
-
-
-def normalize_topic(topic: str) -> str:
-    """Return an absolute topic name (``joint_states`` -> ``/joint_states``)."""
-    topic = str(topic).strip()
-    return topic if topic.startswith('/') else '/' + topic
-
 
 def main(args: list[str] | None = None) -> int:
     """Run the recorder node until Ctrl-C or SIGTERM; the bag is closed on the way out."""
-    return run_node(Recorder, args=args)
+    return run_node(Recorder, args, doc=__doc__)
 
 
 if __name__ == '__main__':

@@ -146,7 +146,7 @@ class GraphRun:
 
     def _on_diag(self, msg) -> None:
         for status in msg.status:
-            if status.name.startswith('recorder'):
+            if status.name.startswith('/recorder:'):
                 self.recorder_status = {kv.key: kv.value for kv in status.values}
 
     def spin(self, timeout_s: float = 0.02) -> None:

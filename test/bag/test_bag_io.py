@@ -270,7 +270,7 @@ def test_realtime_alignment(tmp_path):
 
 def test_fast_array_decoder_equals_rosbags():
     """The Float64MultiArray fast path decodes exactly what rosbags decodes."""
-    from adaptive_friction_ros.bag import _f64_array_data
+    from adaptive_friction_ros.bag.decode import f64_array_data as _f64_array_data
     ts = typestore()
     T = ts.types
     for labels in ([], ['joints'], ['a', 'bbbbb'], ['xyz', '', 'joints']):

@@ -144,7 +144,9 @@ def test_unknown_scenario_lists_the_known_ones(tmp_path):
 
 
 def _edited(tmp_path: Path, edit) -> Path:
-    data = yaml.safe_load((REPO_ROOT / 'config' / 'scenarios' / 'fig3a.yaml').read_text())
+    raw = yaml.safe_load((REPO_ROOT / 'config' / 'scenarios' / 'fig3a.yaml').read_text())
+    # the shipped files name their nodes /**/NAME (any namespace); edit them by NAME
+    data = {key.removeprefix('/**/'): value for key, value in raw.items()}
     edit(data)
     path = tmp_path / 'edited.yaml'
     path.write_text(yaml.safe_dump(data))

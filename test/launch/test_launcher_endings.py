@@ -9,10 +9,9 @@ Every process started carries the process guard's tag, so leftovers are found in
 from __future__ import annotations
 
 import os
-from pathlib import Path
 import signal
 
-from afr_testing import tagged_pids, wait_for
+from afr_testing import node_pids, tagged_pids, wait_for
 import pytest
 
 CHILDREN = ('plant', 'reference', 'estimator', 'controller')
@@ -20,17 +19,7 @@ CHILDREN = ('plant', 'reference', 'estimator', 'controller')
 
 def _children(tag: str) -> dict[str, int]:
     """Return node name -> pid of the tagged processes running an installed node."""
-    found = {}
-    for pid in tagged_pids(tag):
-        try:
-            argv = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        for arg in argv[:2]:
-            name = os.path.basename(arg.decode(errors='replace'))
-            if name in CHILDREN:
-                found[name] = pid
-    return found
+    return node_pids(tag, CHILDREN)
 
 
 def _start_realtime(launcher, tmp_path, *extra: str):
@@ -88,3 +77,33 @@ def test_killed_child_ends_the_run(launcher, tmp_path):
     assert "node 'estimator' died" in output, output
     assert 'exit code -9' in output, output
     _assert_nothing_left(launcher, proc)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize('node', ['controller', 'estimator', 'plant'])
+def test_restart_brings_a_killed_node_back_and_the_run_completes(launcher, tmp_path, node):
+    import json
+    out = tmp_path / 'out'
+    proc = launcher.start('--scenario', 'fig3a', '--mode', 'realtime', '--duration', '8',
+                          '--restart', '1', '--out', out, '--no-plots')
+    assert wait_for(lambda: '[launcher] running' in launcher.guard.output(proc)
+                    or proc.poll() is not None, timeout_s=90.0, interval_s=0.1)
+    assert proc.poll() is None, launcher.guard.output(proc)
+    wait_for(lambda: proc.poll() is not None, timeout_s=2.0)     # let khat converge first
+    children = _children(launcher.guard.tag)
+    os.kill(children[node], signal.SIGKILL)
+    code, output = launcher.finish(proc, timeout_s=120.0)
+    assert code == 0, output
+    assert f'restarting {node} (1 of 1)' in output and f"node '{node}' died" in output, output
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert abs(metrics['khat_final'][0] - 50.0) <= 2.5, metrics['khat_final']
+    _assert_nothing_left(launcher, proc)
+
+
+@pytest.mark.ros
+def test_restart_needs_realtime(launcher, tmp_path):
+    code, output = launcher.run('--scenario', 'fig3a', '--restart', '1', '--out', tmp_path,
+                                timeout_s=60.0)
+    assert code == 2, output
+    assert '--restart needs --mode realtime' in output, output

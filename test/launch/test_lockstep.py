@@ -11,8 +11,8 @@ from __future__ import annotations
 import json
 
 from adaptive_friction_ros.core.scenarios import load_scenario
-from adaptive_friction_ros.simulator import simulate
 from adaptive_friction_ros.core.trace import Trace
+from adaptive_friction_ros.simulator import simulate
 import numpy as np
 import pytest
 
@@ -26,6 +26,7 @@ COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
     ('fig3e', 3.0),   # single mass, exponential estimator, starts stuck
     ('fig5', 1.0),    # two-link arm, coupled estimator, computed torque
     ('fig6', 2.0),    # periodic adaptive law (needs /reference), kc(t)
+    ('fig8', 2.0),    # state-periodic law (memory over position), kc(x)
 ])
 def test_lockstep_equals_simulate(launcher, tmp_path, name, duration):
     out = tmp_path / 'out'

@@ -1,9 +1,10 @@
 """
-The launcher's monitor pairs the messages of a step by publication sequence number.
+The launcher's monitor assembles the rows of a run (core.alignment's rule).
 
-No node runs: the test feeds serialized messages (as the middleware would hand them over)
-into a :class:`Monitor` and checks the trace it assembles, in both timing modes, with a
-message missing.
+No node runs: the test feeds serialized messages with their message info (as the
+middleware hands them over) into a :class:`Monitor` and checks the trace it assembles, in
+both timing modes, with a message missing.  Lockstep pairs by publication sequence number;
+realtime takes per row the last message that arrived before the next state.
 """
 
 from __future__ import annotations
@@ -18,35 +19,37 @@ DT_NS = 1_000_000
 def _feed(monitor, *, skip_khat: int | None = None) -> None:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from adaptive_friction_ros.nodes import common
+    from adaptive_friction_ros.ros.messages import ns_to_stamp
 
-    def put(key: str, seq: int, msg) -> None:
-        monitor.data[key].append(serialize_message(msg))
-        monitor.seq[key].append(seq)
+    def put(key: str, seq: int, msg, arrival_ns: int) -> None:
+        monitor.observed.add(key, serialize_message(msg), {
+            'publication_sequence_number': seq, 'received_timestamp': arrival_ns,
+            'source_timestamp': arrival_ns})
 
     for k in range(STEPS + 1):
-        seq, stamp = k + 1, common.ns_to_stamp(k * DT_NS)
+        seq, stamp, t = k + 1, ns_to_stamp(k * DT_NS), 10 * k * DT_NS
         state = JointState(name=['joint1'], position=[0.1 * k], velocity=[1.0 + k],
                            effort=[10.0 * k])
         state.header.stamp = stamp
-        put('state', seq, state)
-        put('truth', seq, common.array_msg([50.0]))
+        put('state', seq, state, t)
+        put('truth', seq, Float64MultiArray(data=[50.0]), t + 1)
         ref = JointTrajectory(joint_names=['joint1'], points=[JointTrajectoryPoint(
             positions=[1.0], velocities=[0.0], accelerations=[0.0])])
         ref.header.stamp = stamp
-        put('ref', seq, ref)
+        put('ref', seq, ref, t + 2)
         if k != skip_khat:
-            put('khat', seq, common.array_msg([float(k)]))
-        put('cmd', seq, common.array_msg([-1.0 - k]))
+            put('khat', seq, Float64MultiArray(data=[float(k)]), t + 3)
+        put('cmd', seq, Float64MultiArray(data=[-1.0 - k]), t + 4)
 
 
 @pytest.fixture
 def make_monitor(domain_id, monkeypatch):
     """Return a factory of Monitors on the test's domain id (closed at teardown)."""
     pytest.importorskip('rclpy')
-    from adaptive_friction_ros.nodes.monitor import Monitor
+    from adaptive_friction_ros.launch.monitor import Monitor
 
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
     made = []
@@ -64,7 +67,7 @@ def make_monitor(domain_id, monkeypatch):
 def test_lockstep_rows_pair_by_sequence_number(make_monitor):
     monitor = make_monitor('lockstep')
     _feed(monitor)
-    trace = monitor.trace()
+    trace = monitor.observed.trace()
     assert trace.n_steps == STEPS
     assert list(trace.khat[:, 0]) == [float(k) for k in range(STEPS)]
     assert list(trace.u[:, 0]) == [-1.0 - k for k in range(STEPS)]
@@ -77,16 +80,27 @@ def test_lockstep_missing_message_is_an_error(make_monitor):
     monitor = make_monitor('lockstep')
     _feed(monitor, skip_khat=2)
     with pytest.raises(RuntimeError, match='incomplete'):
-        monitor.trace()
+        monitor.observed.trace()
 
 
 @pytest.mark.ros
-def test_realtime_missing_message_drops_its_row_only(make_monitor):
+def test_realtime_rows_take_the_latest_message_before_the_next_state(make_monitor):
     monitor = make_monitor('realtime')
     _feed(monitor, skip_khat=2)
-    trace = monitor.trace()
-    kept = [k for k in range(STEPS) if k != 2]
-    assert list(trace.khat[:, 0]) == [float(k) for k in kept]
-    # realtime command = the effort applied over the step (reported with the next state)
-    assert list(trace.u[:, 0]) == [10.0 * (k + 1) for k in kept]
+    trace = monitor.observed.trace()
+    assert trace.n_steps == STEPS
+    # the estimate of step 2 never came: the row keeps the one in effect (step 1's), as the
+    # controller (latest wins) did
+    assert list(trace.khat[:, 0]) == [0.0, 1.0, 1.0, 3.0, 4.0]
+    assert list(trace.u[:, 0]) == [-1.0 - k for k in range(STEPS)]
+    assert trace.meta['incomplete_rows_dropped'] == 0
+
+
+@pytest.mark.ros
+def test_realtime_rows_before_the_first_estimate_are_dropped(make_monitor):
+    monitor = make_monitor('realtime')
+    _feed(monitor, skip_khat=0)
+    trace = monitor.observed.trace()
+    assert list(trace.khat[:, 0]) == [1.0, 2.0, 3.0, 4.0]
+    assert list(trace.x[:, 0]) == [0.1 * k for k in range(1, STEPS)]
     assert trace.meta['incomplete_rows_dropped'] == 1

@@ -18,7 +18,7 @@ import pytest
     ('estimator', 'k:=[-1.0]', ['estimator.k', 'below the range']),
     ('controller', 'g1:=[abc]', ['controller.g1', 'expected a number']),
     ('plant', 'mode:=fast', ['mode', 'realtime, lockstep']),
-    ('plant', 'max_steps:=-3', ['max_steps', 'out of range']),
+    ('plant', 'max_steps:=-3', ['plant.max_steps', 'below the range']),
     ('reference', 'shape:=[zigzag]', ['reference.shape', 'zigzag']),
 ])
 def test_invalid_start_parameter(process_guard, node_env, node, param, words):

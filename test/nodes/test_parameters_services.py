@@ -17,15 +17,14 @@ estimate from a remapped topic), so every output can be predicted exactly with t
 from __future__ import annotations
 
 import copy
-import time
+import math
 
 from adaptive_friction_ros.core.control import make_controller
 from adaptive_friction_ros.core.estimators import make_estimator
 from adaptive_friction_ros.core.scenarios import load_scenario
-from afr_testing import executable, node_names, wait_for
+from afr_graph import double_array as _double_array, GraphProbe
+from afr_testing import executable, node_names
 import pytest
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, SetParameters
 
 SCENARIO = 'fig3e'
 #: (x, v, applied effort) of the states the test publishes, 1 ms apart
@@ -36,84 +35,25 @@ DIAG_KEYS = ('rate_hz', 'period_jitter_p99_us', 'overruns', 'stale_inputs',
              'rejected_messages')
 
 
-def _double_array(name: str, values) -> Parameter:
-    return Parameter(name=name, value=ParameterValue(
-        type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=list(values)))
-
-
-class Graph:
-    """The test's rclpy node: publishers, subscriptions, service calls."""
+class Graph(GraphProbe):
+    """The probe, with the states of this test and its node names without a slash."""
 
     def __init__(self, context) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from diagnostic_msgs.msg import DiagnosticArray
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64MultiArray
-        from trajectory_msgs.msg import JointTrajectory
+        super().__init__(context, khat_topic='/test/khat', name='param_test')
 
-        self.node = rclpy.create_node('param_test', context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-        self.JointState = JointState
-        self.state_pub = self.node.create_publisher(JointState, '/joint_states', 10)
-        self.ref_pub = self.node.create_publisher(JointTrajectory, '/reference', 10)
-        self.khat_pub = self.node.create_publisher(Float64MultiArray, '/test/khat', 10)
-        self.estimates: list[list[float]] = []
-        self.commands: list[list[float]] = []
-        self.diagnostics: dict[str, list[tuple[float, dict]]] = {}
-        self.node.create_subscription(Float64MultiArray, '/friction_estimate',
-                                      lambda m: self.estimates.append(list(m.data)), 100)
-        self.node.create_subscription(Float64MultiArray, '/effort_commands',
-                                      lambda m: self.commands.append(list(m.data)), 10)
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
+    def publish_step(self, k: int) -> None:
+        x, v, u = STATES[k]
+        self.publish_state(k * DT_NS, [x], [v], [u])
 
-    def _on_diag(self, msg) -> None:
-        for status in msg.status:
-            name = status.name.split(':')[0]
-            values = {kv.key: kv.value for kv in status.values}
-            self.diagnostics.setdefault(name, []).append((time.monotonic(), values))
+    def set_param(self, node: str, param):  # noqa: D102
+        return super().set_param('/' + node, param)
 
-    def spin(self, timeout: float) -> None:
-        self.executor.spin_once(timeout_sec=timeout)
-
-    def wait(self, condition, timeout_s: float = 20.0, what: str = '') -> None:
-        assert wait_for(condition, timeout_s=timeout_s, interval_s=0.01, spin=self.spin), what
-
-    def call(self, srv_type, name: str, request):
-        client = self.node.create_client(srv_type, name)
-        try:
-            self.wait(client.service_is_ready, 30.0, f'service {name} not available')
-            future = client.call_async(request)
-            self.wait(future.done, 10.0, f'{name} did not answer')
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
-
-    def set_param(self, node: str, param: Parameter):
-        result = self.call(SetParameters, f'/{node}/set_parameters',
-                           SetParameters.Request(parameters=[param]))
-        return result.results[0]
+    def get_array(self, node: str, name: str) -> list[float]:
+        return list(self.get_values('/' + node, name)[0])
 
     def call_reset(self):
         from std_srvs.srv import Trigger
         return self.call(Trigger, '/estimator/reset', Trigger.Request())
-
-    def get_array(self, node: str, name: str) -> list[float]:
-        result = self.call(GetParameters, f'/{node}/get_parameters',
-                           GetParameters.Request(names=[name]))
-        return list(result.values[0].double_array_value)
-
-    def publish_state(self, k: int) -> None:
-        x, v, u = STATES[k]
-        msg = self.JointState(name=['joint1'], position=[x], velocity=[v], effort=[u])
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * DT_NS, 10**9)
-        self.state_pub.publish(msg)
-
-    def close(self) -> None:
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
-        self.executor.shutdown()
 
 
 @pytest.fixture
@@ -121,9 +61,11 @@ def graph(ros_context, process_guard, node_env, install_prefix):
     """Start estimator, controller, and plant + reference in /diag; return the Graph."""
     scenario = load_scenario(SCENARIO).path
     procs = {
-        'estimator': [executable('estimator'), '--ros-args', '--params-file', scenario],
+        'estimator': [executable('estimator'), '--ros-args', '--params-file', scenario,
+                      '-p', 'reset_ramp:=0.0'],   # the reset is compared with the core's
         'controller': [executable('controller'), '--ros-args', '--params-file', scenario,
-                       '-r', 'friction_estimate:=/test/khat'],
+                       '-r', 'friction_estimate:=/test/khat',
+                       '-p', 'state_timeout:=0.0'],   # the test sends its inputs once
         'plant': [executable('plant'), '--ros-args', '--params-file', scenario,
                   '-r', '__ns:=/diag'],
         'reference': [executable('reference'), '--ros-args', '--params-file', scenario,
@@ -160,17 +102,17 @@ def test_estimator_k_change_reset_and_refusal(graph):
     untouched = make_estimator(params)
     expected, baseline = [], []
     for k in range(3):  # k = 135 (scenario)
-        graph.publish_state(k)
+        graph.publish_step(k)
         graph.wait(lambda: len(graph.estimates) > k, what=f'no estimate for state {k}')
     result = graph.set_param('estimator', _double_array('k', [100.0]))
     assert result.successful, result.reason
     assert graph.get_array('estimator', 'k') == [100.0]
     for k in range(3, 5):
-        graph.publish_state(k)
+        graph.publish_step(k)
         graph.wait(lambda: len(graph.estimates) > k, what=f'no estimate for state {k}')
     assert graph.call_reset().success
     for k in range(5, 7):
-        graph.publish_state(k)
+        graph.publish_step(k)
         graph.wait(lambda: len(graph.estimates) > k, what=f'no estimate for state {k}')
     # the same sequence through the core: retune before state 3, reset before state 5
     tuned = copy.deepcopy(params)
@@ -206,7 +148,7 @@ def test_controller_g1_and_enable_compensation(graph):
     from std_srvs.srv import SetBool
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    graph.publish_state(0)
+    graph.publish_step(0)
     ref_sample = ([-0.1], [0.0], [0.0])
     ref = JointTrajectory(joint_names=['joint1'], points=[JointTrajectoryPoint(
         positions=ref_sample[0], velocities=ref_sample[1], accelerations=ref_sample[2])])
@@ -248,19 +190,30 @@ def test_controller_g1_and_enable_compensation(graph):
 @pytest.mark.ros
 @pytest.mark.slow
 def test_every_node_publishes_diagnostics_at_1hz(graph):
-    nodes = ('estimator', 'controller', 'plant', 'reference')
+    nodes = ('/estimator', '/controller', '/diag/plant', '/diag/reference')
+
+    fresh = iter(range(10**6))
 
     def enough() -> bool:
-        graph.publish_state(0)  # keeps the estimator's input coming
+        graph.publish_state(next(fresh) * DT_NS, [0.0], [0.0], [0.0])  # the estimator's input
         return all(len(graph.diagnostics.get(n, [])) >= 3 for n in nodes)
     graph.wait(enough, 30.0, f'diagnostics from {sorted(graph.diagnostics)}')
     for name in nodes:
         reports = graph.diagnostics[name]
-        for _, values in reports:
-            missing = [k for k in DIAG_KEYS if k not in values]
+        for _, values, _ in reports:
+            # the jitter is defined once the node has run two cycles; the rest always
+            wanted = DIAG_KEYS if int(values['cycles']) >= 2 else DIAG_KEYS[:1] + DIAG_KEYS[2:]
+            missing = [k for k in wanted if k not in values]
             assert not missing, (name, missing, values)
+            for key, text in values.items():   # a finite number or a word, never nan/inf
+                try:
+                    number = float(text)
+                except ValueError:
+                    continue
+                assert math.isfinite(number), (name, key, text)
+        assert any(int(v['cycles']) >= 2 for _, v, _ in reports), (name, reports)
         gaps = [b[0] - a[0] for a, b in zip(reports, reports[1:])]
         assert all(0.3 < gap < 3.0 for gap in gaps), (name, gaps)
     # the plant runs at its own 1 kHz timer (a rate, not checked against a tolerance here)
-    assert float(graph.diagnostics['plant'][-1][1]['rate_hz']) > 0.0
-    assert int(graph.diagnostics['estimator'][-1][1]['processed']) > 0
+    assert float(graph.diagnostics['/diag/plant'][-1][1]['rate_hz']) > 0.0
+    assert int(graph.diagnostics['/estimator'][-1][1]['processed']) > 0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from adaptive_friction_ros.nodes.common import FixedRate
+from adaptive_friction_ros.ros.cycles import FixedRate
 
 PERIOD = 1_000_000
 

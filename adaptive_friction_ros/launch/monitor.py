@@ -1,0 +1,209 @@
+"""
+The launcher's in-process observer: graph readiness, intruders, and the run's messages.
+
+:class:`Monitor` runs two rclpy nodes in their own context (no signal handlers: the
+launcher owns SIGINT), in the run's namespace.  It subscribes raw (no deserialisation on
+the hot path) to ``joint_states``, ``reference``, ``friction_estimate``,
+``effort_commands`` and ``plant/friction_truth``, polling them (no executor) into an
+:class:`~.observed.ObservedRun`, which gives the trace and the timing at the end.
+
+:meth:`Monitor.intruders` names any node of this graph's names seen twice (another graph):
+the launcher refuses to start (or stops) rather than report another graph's numbers as its
+own.  :meth:`Monitor.foreign_publishers` names other writers on the run's topics (a fault
+injector, a tool): the launcher warns, and the trace keeps only messages the nodes accept.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from adaptive_friction_ros.core import topics
+from adaptive_friction_ros.core.scenarios import Scenario
+from adaptive_friction_ros.launch.observed import ObservedRun, TOPICS
+from adaptive_friction_ros.launch.runfile import node_name
+from adaptive_friction_ros.ros.qos import stream_qos
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+from std_srvs.srv import Trigger
+
+__all__ = ['Monitor', 'GRAPH_NODES', 'MONITOR_NAME']
+
+#: The nodes of a launched graph (and the monitor's own name).
+GRAPH_NODES = ('plant', 'reference', 'estimator', 'controller', 'recorder')
+MONITOR_NAME = 'launcher_monitor'
+_UNKNOWN = '_NODE_NAME_UNKNOWN_'
+#: Poll period of the subscriptions, s (the reader queues hold STREAM_DEPTH messages).
+POLL_S = 0.001
+
+
+def _unused(_msg) -> None:  # the subscriptions are polled, never spun
+    pass
+
+
+class Monitor:
+    """Observe a launched graph: readiness, start, intruders, and its messages."""
+
+    def __init__(self, scenario: Scenario, *, mode: str, namespace: str = '',
+                 recording: bool = False) -> None:
+        self.scenario = scenario
+        self.mode = mode
+        self.namespace = namespace
+        self.recording = recording
+        self.context = Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        # subscriptions are polled (take_message: a few us per message, with the message
+        # info, and fair between topics); only the service client node is spun
+        # the launcher's remapping of /clock into the namespace (lockstep) applies here too
+        remap = ['--ros-args', '-r', f'/clock:={namespace}/clock'] if namespace else None
+        self.node = rclpy.create_node(MONITOR_NAME, namespace=namespace or '/',
+                                      context=self.context, cli_args=remap)
+        self.control = rclpy.create_node('launcher_control', namespace=namespace or '/',
+                                         context=self.context, cli_args=remap)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.control)
+        self.observed = ObservedRun(scenario, mode=mode, namespace=namespace,
+                                    resolve=self.resolve)
+        qos = stream_qos(mode)
+        self.subs = {key: self.node.create_subscription(cls, topic, _unused, qos, raw=True)
+                     for key, (topic, cls) in TOPICS.items()}
+        self.start_client = self.control.create_client(Trigger, 'plant/start')
+        self._calling = False
+        self.missing: list[str] = ['(graph not checked yet)']
+
+    def resolve(self, topic: str) -> str:
+        """Return a topic name resolved in the run's namespace."""
+        return self.node.resolve_topic_name(topic)
+
+    def drain(self) -> int:
+        """Take every message waiting in the subscriptions; return how many."""
+        total = 0
+        add = self.observed.add
+        for key, sub in self.subs.items():
+            with sub.handle:
+                while True:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    add(key, taken[0], taken[1])
+                    total += 1
+        return total
+
+    # -- graph ------------------------------------------------------------------------------
+    def _expected(self) -> dict[str, tuple[set, set]]:
+        """Return topic -> (publisher nodes, subscriber nodes) the run needs."""
+        rec = {'recorder'} if self.recording else set()
+        me = {MONITOR_NAME}
+        state_subs = {'estimator', 'controller'}
+        if self.mode == 'realtime':
+            state_subs.add('reference')  # it starts its clock at the first state
+        out = {topics.JOINT_STATES: ({'plant'}, state_subs | me | rec),
+               topics.REFERENCE: ({'reference'}, {'controller', 'estimator'} | me | rec),
+               topics.FRICTION_ESTIMATE: ({'estimator'}, {'controller'} | me | rec),
+               topics.EFFORT_COMMANDS: ({'controller'}, {'plant'} | me | rec),
+               topics.FRICTION_TRUTH: ({'plant'}, me | rec)}
+        if self.mode == 'lockstep':
+            out[topics.CLOCK] = ({'plant'}, {'reference'} | rec)
+        return out
+
+    def _ours(self, infos) -> set[str]:
+        return {i.node_name for i in infos if i.node_namespace.rstrip('/') == self.namespace}
+
+    def connected(self) -> bool:
+        """Return whether every expected publisher/subscriber and plant/start are there."""
+        missing = []
+        for topic, (pubs, subs) in self._expected().items():
+            name = self.resolve(topic)
+            have_p = self._ours(self.node.get_publishers_info_by_topic(name))
+            have_s = self._ours(self.node.get_subscriptions_info_by_topic(name))
+            missing += [f'{n} -> {name}' for n in sorted(pubs - have_p)]
+            missing += [f'{name} -> {n}' for n in sorted(subs - have_s)]
+        if not self.start_client.service_is_ready():
+            missing.append(f'service {self.resolve("plant/start")}')
+        self.missing = missing
+        return not missing
+
+    def intruders(self, *, started: bool, ghosts: dict[str, int] | None = None) -> list[str]:
+        """
+        Return what shows another graph in this domain and namespace (empty: none).
+
+        Before the children start no node of the graph's names may exist; after, each may
+        exist once (ours), plus ``ghosts[name]`` times (a killed node of ours stays on the
+        graph until its DDS lease expires); another launcher's monitor is an intruder at
+        any time.
+        """
+        counts: dict[str, int] = {}
+        for name, ns in self.node.get_node_names_and_namespaces():
+            full = node_name(ns.rstrip('/'), name)
+            counts[full] = counts.get(full, 0) + 1
+        found = []
+        allowed = 1 if started else 0
+        for name in GRAPH_NODES:
+            full = node_name(self.namespace, name)
+            if counts.get(full, 0) > allowed + (ghosts or {}).get(name, 0):
+                found.append(f'node {full} (x{counts[full]})')
+        me = node_name(self.namespace, MONITOR_NAME)
+        if counts.get(me, 0) > 1:
+            found.append(f'another launcher ({me})')
+        return found
+
+    def foreign_publishers(self) -> dict[str, list[str]]:
+        """Return topic -> publishers on the run's topics that are not the expected node."""
+        out = {}
+        for topic, (pubs, _) in self._expected().items():
+            name = self.resolve(topic)
+            # an endpoint seen before its participant's names are known is not judged
+            writers = {node_name(i.node_namespace.rstrip('/'), i.node_name)
+                       for i in self.node.get_publishers_info_by_topic(name)
+                       if i.node_name != _UNKNOWN}
+            extra = sorted(w for w in writers if w not in
+                           {node_name(self.namespace, p) for p in pubs})
+            if extra:
+                out[name] = extra
+        return out
+
+    @property
+    def missing_text(self) -> str:
+        """Return what :meth:`connected` found missing, one line."""
+        return 'missing ' + ', '.join(self.missing) if self.missing else 'nothing missing'
+
+    def start_plant(self, wait_step: Callable[[], None], timeout_s: float = 10.0) -> None:
+        """Call ``plant/start``; ``wait_step()`` spins (and checks the children) meanwhile."""
+        future = self.start_client.call_async(Trigger.Request())
+        deadline = time.monotonic() + timeout_s
+        self._calling = True
+        try:
+            while not future.done():
+                wait_step()
+                if time.monotonic() > deadline:
+                    raise RuntimeError('plant/start did not answer in time')
+        finally:
+            self._calling = False
+        result = future.result()
+        if result is None or not result.success:
+            raise RuntimeError('plant/start refused: '
+                               + (result.message if result is not None else 'no response'))
+
+    # -- progress ---------------------------------------------------------------------------
+    def spin(self, timeout_s: float) -> None:
+        """Process the incoming messages for about ``timeout_s`` seconds."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.drain()
+            left = deadline - time.monotonic()
+            if left <= 0.0:
+                return
+            if self._calling:  # the service response needs the executor
+                self.executor.spin_once(timeout_sec=min(left, POLL_S))
+            else:
+                time.sleep(min(left, POLL_S))
+
+    def close(self) -> None:
+        """Destroy the nodes and shut the context down (idempotent)."""
+        if self.context.ok():
+            self.executor.shutdown(timeout_sec=1.0)
+            self.control.destroy_node()
+            self.node.destroy_node()
+            self.context.try_shutdown()

@@ -1,0 +1,44 @@
+"""
+Fixed-rate cycles on absolute deadlines (steady clock), run by :mod:`.runner`.
+
+An rclpy timer drops every period it fires late by more than a period, so a busy machine
+loses cycles and the rate sags.  A :class:`FixedRate` deadline advances by exactly one
+period per cycle, as ros2_control's control loop does: a late cycle runs at once and the
+next one on its own deadline; only after ``resync_periods`` missed periods is the schedule
+restarted from now (each restart counts in ``resyncs``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+__all__ = ['FixedRate']
+
+
+class FixedRate:
+    """A callback due every ``period_ns`` nanoseconds of the steady clock."""
+
+    def __init__(self, period_ns: int, callback: Callable[[], None], *,
+                 resync_periods: int = 20) -> None:
+        self.period_ns = int(period_ns)
+        self.callback = callback
+        self.resync_ns = resync_periods * self.period_ns
+        self.next_ns = time.monotonic_ns() + self.period_ns
+        self.resyncs = 0
+        self.cancelled = False
+
+    def cancel(self) -> None:
+        """Stop calling the callback (as ``Timer.cancel``)."""
+        self.cancelled = True
+
+    def run_due(self, now_ns: int) -> bool:
+        """Run the cycle if its deadline has passed; return whether it ran."""
+        if self.cancelled or now_ns < self.next_ns:
+            return False
+        self.next_ns += self.period_ns
+        if now_ns - self.next_ns > self.resync_ns:
+            self.next_ns = now_ns + self.period_ns
+            self.resyncs += 1
+        self.callback()
+        return True

@@ -1,0 +1,129 @@
+"""
+/diagnostics for every node: loop rate, period jitter, overruns, inputs, faults.
+
+:class:`LoopDiagnostics` is fed once per cycle (:meth:`~LoopDiagnostics.tick`: one
+monotonic clock read and a store into a preallocated ring) and by event counters; a 1 Hz
+steady-clock timer publishes one diagnostic_msgs/DiagnosticStatus named
+``<node>: loop``.  Nothing is logged per cycle and every value published is a finite number
+or a word: a figure that is not defined yet (the jitter before two cycles, or in lockstep,
+where the period is the machine's speed) is left out, never sent as ``nan``.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+import time
+from typing import Any, Callable
+
+from adaptive_friction_ros.core.timebase import NS_PER_S
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+__all__ = ['LoopDiagnostics', 'OK', 'WARN', 'ERROR', 'STALE']
+
+OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,
+                          DiagnosticStatus.STALE)
+
+#: Status callback: returns (level, message, extra key/values) of the node.
+Status = Callable[[], tuple[bytes, str, dict[str, Any]]]
+
+
+class LoopDiagnostics:
+    """
+    Per-cycle statistics and event counts of one node, published at 1 Hz.
+
+    Always published: ``cycles``, ``rate_hz`` (over the last report interval), ``overruns``
+    (periods longer than 1.5 nominal periods), ``stale_inputs``, ``rejected_messages`` (total)
+    and one ``rejected <topic> <reason>`` count per kind seen, ``saturated``; in realtime
+    also ``period_jitter_p99_us`` (p99 of |period - nominal| over the last ``window``
+    cycles).  ``status()`` adds the node's own level, message and values.
+    """
+
+    def __init__(self, node: Node, *, nominal_rate_hz: float | None, status: Status,
+                 window: int = 4096, hardware_id: str = 'adaptive_friction_ros') -> None:
+        self.node = node
+        self.nominal_ns = (NS_PER_S / nominal_rate_hz) if nominal_rate_hz else None
+        self._ring = array.array('d', bytes(8 * window))
+        self._window = window
+        self._periods = 0
+        self._last_ns: int | None = None
+        self._report_cycles = 0
+        self._report_ns = time.monotonic_ns()
+        self.cycles = 0
+        self.overruns = 0
+        self.stale_inputs = 0
+        self.saturated = 0
+        self.rejected: dict[tuple[str, str], int] = {}
+        self.status = status
+        self.hardware_id = hardware_id
+        self.last_values: dict[str, str] = {}
+        self.last_level = OK
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._timer = node.create_timer(1.0, self.publish,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def tick(self) -> None:
+        """Record the start of one cycle."""
+        now = time.monotonic_ns()
+        if self._last_ns is not None:
+            period = now - self._last_ns
+            self._ring[self._periods % self._window] = period
+            self._periods += 1
+            if self.nominal_ns is not None and period > 1.5 * self.nominal_ns:
+                self.overruns += 1
+        self._last_ns = now
+        self.cycles += 1
+
+    def count_rejected(self, topic: str, reason: str) -> int:
+        """Count one rejected message; return the count of that (topic, reason)."""
+        key = (topic, reason)
+        self.rejected[key] = self.rejected.get(key, 0) + 1
+        return self.rejected[key]
+
+    @property
+    def rejected_messages(self) -> int:
+        """Return the total of rejected messages."""
+        return sum(self.rejected.values())
+
+    def summary(self) -> dict[str, Any]:
+        """Return the current statistics (rate over the interval since the last report)."""
+        now = time.monotonic_ns()
+        rate = (self.cycles - self._report_cycles) * NS_PER_S / max(now - self._report_ns, 1)
+        out: dict[str, Any] = {'cycles': self.cycles, 'rate_hz': rate,
+                               'overruns': self.overruns, 'stale_inputs': self.stale_inputs,
+                               'rejected_messages': self.rejected_messages,
+                               'saturated': self.saturated}
+        n = min(self._periods, self._window)
+        if n and self.nominal_ns is not None:
+            periods = np.frombuffer(self._ring, dtype=np.float64, count=n)
+            out['period_jitter_p99_us'] = float(
+                np.percentile(np.abs(periods - self.nominal_ns), 99.0)) / 1e3
+        for (topic, reason), count in sorted(self.rejected.items()):
+            out[f'rejected {topic} {reason}'] = count
+        return out
+
+    def publish(self) -> None:
+        """Publish one DiagnosticArray (called by the 1 Hz timer)."""
+        values = self.summary()
+        self._report_cycles = self.cycles
+        self._report_ns = time.monotonic_ns()
+        level, message, extra = self.status()
+        values.update(extra)
+        status = DiagnosticStatus(level=level, message=message, hardware_id=self.hardware_id,
+                                  name=f'{self.node.get_fully_qualified_name()}: loop')
+        self.last_values = {k: _text(v) for k, v in values.items()
+                            if not (isinstance(v, float) and not math.isfinite(v))}
+        self.last_level = level
+        status.values = [KeyValue(key=k, value=v) for k, v in self.last_values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, float):
+        return f'{value:.6g}'
+    return str(value)

@@ -1,0 +1,60 @@
+"""
+Publishers that count what they send and never send a non-finite number.
+
+A node publishes through these wrappers (composition, no patched ``publish``): the counts
+feed the "sent on exit" log line (the recorder tests compare it with the bag) and
+/diagnostics; :class:`ArrayWriter` reuses one preallocated Float64MultiArray and refuses a
+command or estimate with a NaN or an infinity (counted as ``refused``), so no node ever
+publishes one.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+from adaptive_friction_ros.ros.messages import finite
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+__all__ = ['Writer', 'ArrayWriter']
+
+
+class Writer:
+    """A publisher and the number of messages sent through it."""
+
+    def __init__(self, publisher: Any) -> None:
+        self.publisher = publisher
+        self.sent = 0
+
+    @property
+    def topic_name(self) -> str:
+        """Return the resolved topic name."""
+        return self.publisher.topic_name
+
+    def publish(self, msg: Any) -> None:
+        """Publish ``msg`` and count it."""
+        self.publisher.publish(msg)
+        self.sent += 1
+
+    def subscription_count(self) -> int:
+        """Return the number of matched subscriptions."""
+        return self.publisher.get_subscription_count()
+
+
+class ArrayWriter(Writer):
+    """Per-joint values as std_msgs/Float64MultiArray with ``layout.dim[0].label = 'joints'``."""
+
+    def __init__(self, publisher: Any, n: int) -> None:
+        super().__init__(publisher)
+        self.msg = Float64MultiArray()
+        self.msg.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
+        self.n = n
+        self.refused = 0
+
+    def publish_values(self, values: Sequence[float]) -> bool:
+        """Publish ``values`` (one per joint); return False (and count) if not all finite."""
+        if len(values) != self.n or not finite(values):
+            self.refused += 1
+            return False
+        self.msg.data = [float(v) for v in values]
+        self.publish(self.msg)
+        return True

@@ -1,0 +1,114 @@
+"""
+Malformed messages injected into a running graph never reach the actuator (safety).
+
+A separate node (:class:`afr_faults.FaultInjector`) publishes 1000 bad messages of every
+kind, spread over the input topics each kind applies to, while the launcher runs fig3a: NaN
+or inf values, wrong lengths, unknown joint names, old stamps, wrong array layouts, an
+empty trajectory.  Every node
+counts each one it receives as rejected, with its reason (the "rejected on exit" line of
+its log), and keeps its last good input:
+
+* lockstep: the run is bit-identical to ``simulate`` (the faults change nothing at all);
+* realtime, with an effort limit: no non-finite or out-of-limit effort is ever published,
+  and the run's metrics match a clean run within the realtime noise.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+
+from adaptive_friction_ros.core.scenarios import load_scenario
+from adaptive_friction_ros.core.trace import Trace
+from adaptive_friction_ros.simulator import simulate
+from afr_faults import FaultInjector, rejected_on_exit
+import numpy as np
+import pytest
+
+ROUNDS = 1000
+#: one round (one bad message of every kind: 6) every 20 ms: 300 bad messages a second
+#: beside the graph's own ~5000.  Each costs every node that reads it ~0.1 ms of CPU;
+#: much faster floods load this 2-core machine enough to delay the loop itself.
+ROUND_S = 0.02
+#: the input topics of each node (what it must count)
+SUBSCRIBED = {'estimator': ('joint_states', 'reference'),
+              'controller': ('joint_states', 'reference', 'friction_estimate'),
+              'plant': ('effort_commands',)}
+LIMIT = 300.0
+
+
+def _inject_during(launcher, ros_context, mode: str, *args):
+    proc = launcher.start(*args)
+    injector = FaultInjector(ros_context, qos_mode=mode)
+    errors = []
+
+    def inject() -> None:
+        try:
+            injector.wait_for_run(states=100, timeout_s=90.0)
+            injector.inject(ROUNDS, period_s=ROUND_S)
+        except Exception as exc:  # noqa: B902 - reported by the test below
+            errors.append(exc)
+    thread = threading.Thread(target=inject)
+    thread.start()
+    code, output = launcher.finish(proc, timeout_s=300.0)
+    thread.join(timeout=30.0)
+    sent = dict(injector.sent)
+    injector.close()
+    assert not errors, errors
+    assert code == 0, output
+    assert 'fault_injector publish(es) on' in output, 'the launcher did not warn'
+    return sent, output
+
+
+def _check_counts(out_dir, sent) -> None:
+    for node, topics in SUBSCRIBED.items():
+        log = (out_dir / 'logs' / f'{node}.log').read_text()
+        counted = rejected_on_exit(log)
+        want = {key: n for key, n in sent.items() if key[0] in topics}
+        assert want and sum(want.values()) >= ROUNDS, want
+        assert counted == want, (node, counted, want)
+        assert 'refused to publish' not in log, log[-2000:]
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_faults_change_nothing_in_lockstep(launcher, ros_context, tmp_path):
+    out = tmp_path / 'out'
+    sent, _ = _inject_during(launcher, ros_context, 'lockstep', '--scenario', 'fig3a',
+                             '--mode', 'lockstep', '--duration', '16', '--out', out,
+                             '--no-plots')
+    _check_counts(out, sent)
+    got = Trace.load(out / 'trace.npz')
+    want = simulate(load_scenario('fig3a', duration=16.0))
+    assert got.n_steps == want.n_steps
+    for column in ('u', 'khat', 'x', 'v', 'xd'):
+        assert np.array_equal(getattr(got, column), getattr(want, column)), column
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_faults_never_reach_the_actuator_in_realtime(launcher, ros_context, tmp_path):
+    limits = tmp_path / 'limits.yaml'
+    limits.write_text(f'plant:\n  ros__parameters:\n    effort_limit: [{LIMIT}]\n'
+                      f'controller:\n  ros__parameters:\n    effort_limit: [{LIMIT}]\n')
+    args = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration', '23', '--params',
+            limits, '--no-plots')
+    code, output = launcher.run(*args, '--out', tmp_path / 'clean', timeout_s=300.0)
+    assert code == 0, output
+    out = tmp_path / 'faulty'
+    sent, _ = _inject_during(launcher, ros_context, 'realtime', *args, '--out', out)
+    _check_counts(out, sent)
+    trace = Trace.load(out / 'trace.npz')
+    assert np.all(np.isfinite(trace.u)) and float(np.max(np.abs(trace.u))) <= LIMIT
+    assert np.all(np.isfinite(trace.x)) and np.all(np.isfinite(trace.khat))
+    clean = json.loads((tmp_path / 'clean' / 'metrics.json').read_text())
+    faulty = json.loads((out / 'metrics.json').read_text())
+    for m in (clean, faulty):
+        assert abs(m['khat_final'][0] - 50.0) <= 2.5, m
+        assert m['khat_settling_time_s'][0] is not None and m['khat_settling_time_s'][0] < 1.0
+    ratio = faulty['rms_error'][0] / clean['rms_error'][0]
+    assert 0.8 < ratio < 1.25, (faulty['rms_error'], clean['rms_error'])
+    print(json.dumps({'clean': clean['rms_error'], 'faulty': faulty['rms_error'],
+                      'timing_clean': clean['timing'], 'timing_faulty': faulty['timing']}))
+    assert math.isfinite(ratio)
