@@ -57,10 +57,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--load', type=int, default=1, help='busy processes of the last run')
     parser.add_argument('--duration', type=float, default=30.0)
     parser.add_argument('--scenarios', default='fig6,fig8')
+    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+                        help='params file layered over the scenario (launcher --params)')
     opts = parser.parse_args(argv)
     allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
     domain = allocator.acquire()
-    result: dict = {'load_average_1min': os.getloadavg()[0]}
+    result: dict = {'load_average_1min': os.getloadavg()[0], 'params': opts.params}
     try:
         env = ros_env(domain, prefix=Path(os.environ.get(
             'AFR_INSTALL_PREFIX', REPO / 'install' / 'adaptive_friction_ros')))
@@ -69,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
                 # the last period of the reference (the motion the memory is learnt over)
                 period = float(load_scenario(name).params['reference']['period'][0])
                 args = ('--scenario', name, '--mode', 'realtime', '--duration',
-                        str(opts.duration))
+                        str(opts.duration), *[a for f in opts.params for a in ('--params', f)])
                 runs = []
                 for i in range(opts.runs + (1 if opts.load else 0)):
                     loaded = i == opts.runs

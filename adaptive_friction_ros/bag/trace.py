@@ -8,9 +8,11 @@ the command u_k computed at step k, exactly like the offline simulator's trace. 
 follow :mod:`adaptive_friction_ros.core.alignment` (the rule of the launcher's monitor too):
 in lockstep runs (``/clock`` recorded) the k-th message of each array topic is row k's and
 the reference is matched by stamp; in realtime runs a row takes the last message logged
-before the next state.  A graph recorded in a namespace (``/robot1/joint_states``) is found
-by its topic names.  Only complete steps are kept (what was dropped is listed in
-``info['warnings']``).  Bad input raises :class:`BagError` with a one-line message.
+before the next state (the reference sample carried to the state's stamp by its
+derivatives, as the nodes use it).  A graph recorded in a namespace
+(``/robot1/joint_states``) is found by its topic names.  Only complete steps are kept (what
+was dropped is listed in ``info['warnings']``).  Bad input raises :class:`BagError` with a
+one-line message.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from adaptive_friction_ros.bag.reader import RawBag, RawMessage, read_raw
 from adaptive_friction_ros.bag.types import normalize_type
 from adaptive_friction_ros.core import topics
 from adaptive_friction_ros.core.alignment import by_order, latest_before, next_arrivals
+from adaptive_friction_ros.core.references import sample_at
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import Trace
 import numpy as np
@@ -174,8 +177,13 @@ class _Rows:
                 continue
             pt = refs[i].points[0]
             has[row] = True
+            sample = (pt.positions, pt.velocities, pt.accelerations)
+            if self.mode != 'lockstep' and len(pt.velocities) == len(pt.positions) \
+                    and len(pt.accelerations) == len(pt.positions):   # at the state's stamp
+                dt = seconds(int(self.stamps[row]) - stamp_ns(refs[i].header))
+                sample = sample_at(sample, dt)
             fill_by_name(row, self.joints, refs[i].joint_names,
-                         ((xd, pt.positions), (vd, pt.velocities), (ad, pt.accelerations)))
+                         ((xd, sample[0]), (vd, sample[1]), (ad, sample[2])))
         return xd, vd, ad, has
 
     def complete_span(self, inputs: list[tuple[np.ndarray, str]]) -> slice:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-__all__ = ['Reference', 'make_reference', 'square_half_period']
+__all__ = ['Reference', 'make_reference', 'sample_at', 'square_half_period']
 
 Sample = tuple[list[float], list[float], list[float]]
 
@@ -43,6 +43,25 @@ class Reference:
             else:
                 pos[i] = c
         return pos, vel, acc
+
+
+def sample_at(sample: Sample, dt: float) -> Sample:
+    r"""
+    Return a reference sample carried ``dt`` seconds along by its own derivatives.
+
+    :math:`x_d(t + dt) \approx x_d + \dot x_d\,dt + \tfrac12 \ddot x_d\,dt^2`,
+    :math:`\dot x_d + \ddot x_d\,dt`, :math:`\ddot x_d`.  A realtime node holds the newest
+    reference sample, stamped a little before or after the state it controls; carried to the
+    state's stamp, the reference and the state belong to the same time (for a sine and a
+    1 ms offset this removes an error of vd dt ~ 3 mm).  ``dt = 0`` returns ``sample`` itself,
+    so a lockstep run (equal stamps) is unchanged to the bit.
+    """
+    if dt == 0.0:
+        return sample
+    pos, vel, acc = sample
+    half = 0.5 * dt * dt
+    return ([p + v * dt + a * half for p, v, a in zip(pos, vel, acc)],
+            [v + a * dt for v, a in zip(vel, acc)], list(acc))
 
 
 def make_reference(params: Mapping[str, Any]) -> Reference:

@@ -10,8 +10,9 @@ decodes them once at the end into a core :class:`Trace` with the rows of
 * lockstep: row k = state k, the reference sample stamped like it, and the k-th estimate,
   truth and command by publication sequence number (every writer publishes once per
   step), so a lost message cannot shift the rows;
-* realtime: each row takes, per topic, the last message that arrived before the next state;
-  rows before a topic's first message are dropped (counted in the meta).
+* realtime: each row takes, per topic, the last message that arrived before the next state
+  (the reference sample carried to the state's stamp by its derivatives, as the nodes use
+  it); rows before a topic's first message are dropped (counted in the meta).
 
 :meth:`ObservedRun.timing` gives metrics.json's ``timing`` from the same streams.
 """
@@ -25,6 +26,7 @@ from adaptive_friction_ros.core.alignment import (by_sequence, latest_before, lo
                                                   next_arrivals)
 from adaptive_friction_ros.core.control import make_controller
 from adaptive_friction_ros.core.estimators import make_estimator
+from adaptive_friction_ros.core.references import sample_at
 from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
@@ -178,8 +180,9 @@ class ObservedRun:
                     row[key] = ref_by_stamp.get(stamp)
                 else:
                     row[key] = values[idx[k]] if idx[k] >= 0 else None
-                    if key == 'ref' and row[key] is not None:
-                        row[key] = row[key][1]
+                    if key == 'ref' and row[key] is not None:   # at the state's stamp
+                        ref_ns, sample = row[key]
+                        row[key] = sample_at(sample, seconds(stamp - ref_ns))
             if any(item is None for item in row.values()):
                 if lockstep:
                     raise RuntimeError(f'step at t={seconds(stamp):g} s is incomplete: '

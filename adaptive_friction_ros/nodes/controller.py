@@ -6,8 +6,9 @@ latest wins); publishes ``effort_commands`` (std_msgs/Float64MultiArray efforts 
 order: the convention of ros2_control's forward_command_controller, so it can be remapped
 onto real hardware).  Every command is finite and within ``effort_limit``.
 
-* ``mode:=realtime``: a fixed-rate cycle at ``rate_hz`` uses the latest inputs; a cycle
-  without a new state counts as a stale input.  Latency = command publish time minus the
+* ``mode:=realtime``: a fixed-rate cycle at ``rate_hz`` uses the latest inputs (the
+  reference sample carried to the state's stamp by its derivatives); a cycle without a new
+  state counts as a stale input.  Latency = command publish time minus the
   stamp of the state it was built from (the plant stamps states when it samples them).
   Watchdog: once the loop has run, while the joint state, the estimate or the reference is
   older than ``state_timeout``, the command is exactly zero effort and /diagnostics reports
@@ -28,7 +29,8 @@ import array
 import time
 
 from adaptive_friction_ros.core.control import make_controller
-from adaptive_friction_ros.core.timebase import period_ns
+from adaptive_friction_ros.core.references import sample_at
+from adaptive_friction_ros.core.timebase import period_ns, seconds
 from adaptive_friction_ros.core.topics import (EFFORT_COMMANDS, FRICTION_ESTIMATE,
                                                JOINT_STATES, REFERENCE)
 from adaptive_friction_ros.ros.diagnostics import STALE
@@ -208,7 +210,8 @@ class ControllerNode(LoopNode):
         if self._used_state == self._n_states:
             self.diagnostics.stale_inputs += 1
         self._used_state = self._n_states
-        self._command(state, ref[1])
+        # the newest reference, carried to the state's stamp (the estimator does the same)
+        self._command(state, sample_at(ref[1], seconds(state[0] - ref[0])))
         latency = self.get_clock().now().nanoseconds - state[0]
         self._latency[self._n_latency % _LATENCY_WINDOW] = latency / 1e3
         self._n_latency += 1

@@ -8,10 +8,13 @@ order) once per processed state.  Service ``~/reset`` (std_srvs/Trigger) returns
 initial estimate.
 
 In lockstep a state is processed only with the reference sample of the same stamp (when the
-law needs one); in realtime the latest reference is used.  The estimator's time is
-``stamp - first stamp``.  In realtime a gap between states longer than ``state_timeout``
-(the plant restarted, the graph stalled) is not integrated as one step: the estimator
-starts again from the current estimate.  ``~/reset`` moves the published estimate to
+law needs one); in realtime the newest reference, carried to the state's stamp by its
+derivatives (as the controller does, so both compute the same s and E).  The estimator's time is
+``stamp - first stamp``; in realtime it starts, and learning with it, at the state the
+loop closes at (:mod:`adaptive_friction_ros.ros.loop_start`: the reference's time 0), so
+the graph's start-up is not learnt.  In realtime a gap between states longer than
+``state_timeout`` (the plant restarted, the graph stalled) is not integrated as one step:
+the estimator starts again from the current estimate.  ``~/reset`` moves the published estimate to
 ``khat_initial`` over ``reset_ramp`` seconds (no effort step).  An estimate that stays at
 ``khat_max`` longer than ``pinned_timeout`` is an ERROR on /diagnostics.
 
@@ -26,10 +29,12 @@ from collections import deque
 from typing import Sequence
 
 from adaptive_friction_ros.core.estimators import make_estimator
+from adaptive_friction_ros.core.references import sample_at
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.topics import FRICTION_ESTIMATE, JOINT_STATES, REFERENCE
 from adaptive_friction_ros.ros.diagnostics import ERROR
 from adaptive_friction_ros.ros.loop_node import LoopNode
+from adaptive_friction_ros.ros.loop_start import LoopStart
 from adaptive_friction_ros.ros.messages import JointOrder, stamp_to_ns
 from adaptive_friction_ros.ros.qos import publisher_qos, stream_qos
 from adaptive_friction_ros.ros.runner import run_node
@@ -55,6 +60,7 @@ class EstimatorNode(LoopNode):
         self._pinned_since: list[int | None] = []
         self._now_ns = 0
         super().__init__('estimator')
+        self.start = LoopStart() if self.mode == 'realtime' else None
         self.joints = JointOrder(self.parameters.values['joints'])
         self.writer = self.create_array_writer(FRICTION_ESTIMATE, publisher_qos(self.mode),
                                                len(self.joints.joints))
@@ -65,6 +71,7 @@ class EstimatorNode(LoopNode):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'estimator {self.estimator.label} joints={self.joints.joints} '
                                f'mode={self.mode}')
+        self._warn_unprojected(self.parameters.values)
 
     # -- LoopNode ----------------------------------------------------------------------------
     def build(self, values: dict):  # noqa: D102
@@ -81,8 +88,17 @@ class EstimatorNode(LoopNode):
         self.khat_max = list(values['khat_max'])
         self._pinned_since = [None] * len(values['joints'])
 
+    def _warn_unprojected(self, values: dict) -> None:
+        if self.mode == 'realtime' and values['law'] in ('periodic', 'state_periodic') \
+                and not values['memory_projection']:
+            self.get_logger().warning(
+                f'{values["law"]} law without memory_projection in realtime: the exact law '
+                'replays every delay and stall of the loop and can diverge; see '
+                'config/realtime.yaml')
+
     def reconfigure(self, values: dict, changed: set[str]) -> None:  # noqa: D102
         self._limits(values)
+        self._warn_unprojected(values)
         if 'law' in changed and values['law'] != self.estimator.law:
             old = self.estimator.label
             self.estimator = make_estimator(values, initial=self.estimator.khat)
@@ -143,7 +159,7 @@ class EstimatorNode(LoopNode):
                 self._refs[stamp] = sample
             self._process()
         else:
-            self._latest_ref = sample
+            self._latest_ref = (stamp, sample)
 
     def _on_state(self, msg: JointState) -> None:
         state = self.parse(JOINT_STATES, self.joints.joint_state, msg, need_effort=True)
@@ -159,7 +175,11 @@ class EstimatorNode(LoopNode):
     def _reference_for(self, stamp: int) -> tuple | None:
         if self.mode == 'lockstep':
             return self._refs.get(stamp)
-        return self._latest_ref
+        if self._latest_ref is None:
+            return None
+        # the newest sample carried to the state's stamp, as the controller does
+        ref_ns, sample = self._latest_ref
+        return sample_at(sample, seconds(stamp - ref_ns))
 
     def _process(self) -> None:
         while self._states:
@@ -179,6 +199,16 @@ class EstimatorNode(LoopNode):
 
     def _step(self, stamp: int, x: Sequence[float], v: Sequence[float], u: Sequence[float],
               ref: tuple | None) -> None:
+        self.diagnostics.tick()
+        if self.start is not None and not self.start.closed:
+            # realtime: learn from the state the loop closes at (the reference's time 0)
+            why = self.start.see(stamp, u)
+            if not why:
+                self._last_ns = stamp
+                self.writer.publish_values(self._published(stamp))
+                return
+            self.get_logger().info(f'{why}: estimation starts')
+            self._epoch_ns, self._last_ns = stamp, None
         if self._epoch_ns is None:
             self._epoch_ns = stamp
         dt = 0.0 if self._last_ns is None else seconds(stamp - self._last_ns)
@@ -191,7 +221,6 @@ class EstimatorNode(LoopNode):
                                       'state: estimation starts again from the current '
                                       'estimate')
         self._last_ns = stamp
-        self.diagnostics.tick()
         self.estimator.update(t=seconds(stamp - self._epoch_ns), dt=dt, x=x, v=v, u=u, ref=ref)
         self.processed += 1
         self._now_ns = stamp

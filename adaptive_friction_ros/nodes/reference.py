@@ -5,11 +5,11 @@ Publishes trajectory_msgs/JointTrajectory with ``joint_names`` and one point (po
 velocities, accelerations); ``header.stamp`` is the time the sample belongs to.
 
 * ``mode:=realtime``: a fixed-rate cycle at ``rate_hz``, samples stamped with ROS time.
-  The reference holds its t = 0 sample until the loop is closed: reference time 0 is the
-  stamp of the first ``joint_states`` that reports an applied effort (the first command
-  has reached the plant), or of the state ``START_TIMEOUT_NS`` after the first one when
-  no effort is reported.  Otherwise a reference that runs while the graph is still
-  starting up (tens of ms) opens a large error that the periodic laws memorise.
+  The reference holds its t = 0 sample until the loop is closed
+  (:mod:`adaptive_friction_ros.ros.loop_start`: the first ``joint_states`` that reports an
+  applied effort); reference time 0 is that state's stamp.  Otherwise a reference that runs
+  while the graph is still starting up (tens of ms) opens a large error that the periodic
+  laws memorise.
 * ``mode:=lockstep``: one sample per ``/clock`` tick, at and stamped with that sim time.
 """
 
@@ -19,15 +19,13 @@ from adaptive_friction_ros.core.references import make_reference
 from adaptive_friction_ros.core.timebase import period_ns, seconds
 from adaptive_friction_ros.core.topics import CLOCK, JOINT_STATES, REFERENCE
 from adaptive_friction_ros.ros.loop_node import LoopNode
+from adaptive_friction_ros.ros.loop_start import LoopStart
 from adaptive_friction_ros.ros.messages import JointOrder, ns_to_stamp, stamp_to_ns
 from adaptive_friction_ros.ros.qos import clock_qos, publisher_qos, stream_qos
 from adaptive_friction_ros.ros.runner import run_node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-
-#: Start the reference this long after the first state even if no effort is reported, ns.
-START_TIMEOUT_NS = 500_000_000
 
 
 class ReferenceNode(LoopNode):
@@ -36,8 +34,7 @@ class ReferenceNode(LoopNode):
     section = 'reference'
 
     def __init__(self) -> None:
-        self.epoch_ns: int | None = None
-        self._first_ns: int | None = None
+        self.start = LoopStart()
         super().__init__('reference')
         values = self.parameters.values
         self.writer = self.create_writer(JointTrajectory, REFERENCE, publisher_qos(self.mode))
@@ -59,35 +56,28 @@ class ReferenceNode(LoopNode):
         self.reference = make_reference(values)
 
     def _on_start_state(self, msg: JointState) -> None:
-        if self.epoch_ns is not None:
+        if self.start.closed:
             return
         state = self.parse(JOINT_STATES, self.joints.joint_state, msg)
         stamp = stamp_to_ns(msg.header.stamp)
         if state is None or not self.newer(JOINT_STATES, stamp):
             return
-        if self._first_ns is None:
-            self._first_ns = stamp
-        if state[2] is not None and any(e != 0.0 for e in state[2]):
-            why = 'loop closed (first applied effort)'
-        elif stamp - self._first_ns >= START_TIMEOUT_NS:
-            why = f'no effort reported {START_TIMEOUT_NS / 1e9:g} s after the first state'
-        else:
-            return
-        self.epoch_ns = stamp
-        self.get_logger().info(f'{why}: reference time starts')
+        why = self.start.see(stamp, state[2])
+        if why:
+            self.get_logger().info(f'{why}: reference time starts')
 
     def _on_timer(self) -> None:
-        if self._first_ns is None:
+        if self.start.first_ns is None:
             return
         now = self.get_clock().now().nanoseconds
         self.diagnostics.tick()
-        if self.epoch_ns is None:   # hold t = 0 until the loop is closed
+        if not self.start.closed:   # hold t = 0 until the loop is closed
             self._publish(now, 0.0)
             return
         if self._state_sub is not None:  # no longer needed
             self.destroy_subscription(self._state_sub)
             self._state_sub = None
-        self._publish(now, seconds(now - self.epoch_ns))
+        self._publish(now, seconds(now - self.start.closed_ns))
 
     def _on_clock(self, msg: Clock) -> None:
         t_ns = stamp_to_ns(msg.clock)

@@ -195,7 +195,8 @@ def test_every_node_publishes_diagnostics_at_1hz(graph):
     fresh = iter(range(10**6))
 
     def enough() -> bool:
-        graph.publish_state(next(fresh) * DT_NS, [0.0], [0.0], [0.0])  # the estimator's input
+        # the estimator's input (an applied effort: the loop counts as closed at once)
+        graph.publish_state(next(fresh) * DT_NS, [0.0], [0.0], [1.0])
         return all(len(graph.diagnostics.get(n, [])) >= 3 for n in nodes)
     graph.wait(enough, 30.0, f'diagnostics from {sorted(graph.diagnostics)}')
     for name in nodes:
