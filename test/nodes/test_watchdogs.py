@@ -218,3 +218,24 @@ def test_compensation_switch_and_reset_ramp(run):
     assert min(after) < 49.0, 'the reset did nothing'
     assert max(jumps) < 5.0, max(jumps)     # without the ramp: one jump of ~50
     print(json.dumps({'compensation_step_max_n': max(steps), 'reset_step_max_n': max(jumps)}))
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_an_estimate_pinned_at_khat_max_is_an_error(run):
+    """khat_max = 30 < kc: the estimate sits at the bound; after pinned_timeout: ERROR."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    run.start('estimator', '-p', 'khat_max:=[30.0]', '-p', 'pinned_timeout:=0.2')
+    probe = run.probe
+    run.wait(lambda: run.subscribed('/joint_states', 'estimator'), 60.0, 'estimator not up')
+    stamp = 0
+
+    def feed() -> bool:     # moving at constant speed against kc = 50: khat rises to 30
+        nonlocal stamp
+        for _ in range(20):
+            stamp += 1_000_000
+            probe.publish_state(stamp, [0.0], [0.5], [50.0])
+        reports = probe.diagnostics.get('/estimator', [])
+        return bool(reports) and reports[-1][2] == DiagnosticStatus.ERROR
+    run.wait(feed, 30.0, 'no ERROR for a pinned estimate')
+    assert probe.estimates[-1] == [30.0]
