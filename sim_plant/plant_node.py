@@ -87,14 +87,14 @@ class PlantNode(LoopNode):
         return make_plant(values)
 
     def configure(self, values: dict) -> None:  # noqa: D102
-        self.plant = make_plant(values)
+        self.plant = self.build(values)
         self.dt_ns = period_ns(values['rate_hz'])
         self.timeout_ns = int(values['command_timeout'] * 1e9)
 
     def reconfigure(self, values: dict, changed: set[str]) -> None:  # noqa: D102
         self.timeout_ns = int(values['command_timeout'] * 1e9)
         old = self.plant
-        self.plant = make_plant(values)      # the same physics with the new parameters
+        self.plant = self.build(values)      # the same physics with the new parameters
         self.plant.x, self.plant.v = list(old.x), list(old.v)
         self.plant.t_ns, self.plant.u_applied = old.t_ns, list(old.u_applied)
 

@@ -67,9 +67,10 @@ class SlidingLaw(Estimator):
             self.held[i] = lim > 0.0 and abs(u[i]) >= lim
             errors.append(0.0 if self.held[i] else
                           sliding_error(x[i], v[i], pos[i], vel[i], lam))
-            # same arithmetic as the controller, so s and the command are its own
+            # same arithmetic as the controller, so s and the command are its own; the push
+            # is needed at rest (the intent sign) and for the saturation check only
             push = sliding_push(x[i], v[i], pos[i], vel[i], acc[i], alpha=self.alpha, lam=lam,
-                                mass=self.mass)
+                                mass=self.mass) if v[i] == 0.0 or lim > 0.0 else 0.0
             pushes.append(push)
             signs.append(compensation_sign(v[i], push, self._intent))
         self.direction = signs

@@ -91,7 +91,7 @@ class ControllerNode(LoopNode):
         return make_controller(values)
 
     def configure(self, values: dict) -> None:  # noqa: D102
-        self.controller = make_controller(values)
+        self.controller = self.build(values)
         self.compensate = bool(values['compensate'])
         self._weight = 1.0 if self.compensate else 0.0
         self._setup(values)
@@ -107,7 +107,7 @@ class ControllerNode(LoopNode):
 
     def reconfigure(self, values: dict, changed: set[str]) -> None:  # noqa: D102
         if 'law' in changed and values['law'] != self.controller.law:
-            self.controller = make_controller(values)
+            self.controller = self.build(values)
         else:
             self.controller.retune(values)
         if 'compensate' in changed:      # else keep what enable_compensation set

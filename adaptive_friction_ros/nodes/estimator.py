@@ -78,7 +78,7 @@ class EstimatorNode(LoopNode):
         return make_estimator(values)
 
     def configure(self, values: dict) -> None:  # noqa: D102
-        self.estimator = make_estimator(values)
+        self.estimator = self.build(values)
         self._limits(values)
 
     def _limits(self, values: dict) -> None:

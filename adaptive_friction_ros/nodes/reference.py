@@ -53,7 +53,7 @@ class ReferenceNode(LoopNode):
         return make_reference(values)
 
     def configure(self, values: dict) -> None:  # noqa: D102
-        self.reference = make_reference(values)
+        self.reference = self.build(values)
 
     def _on_start_state(self, msg: JointState) -> None:
         if self.start.closed:
