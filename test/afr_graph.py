@@ -62,7 +62,6 @@ class GraphProbe:
         self.state_pub = self.node.create_publisher(JointState, 'joint_states', qos)
         self.ref_pub = self.node.create_publisher(JointTrajectory, 'reference', qos)
         self.khat_pub = self.node.create_publisher(Float64MultiArray, khat_topic, qos)
-        self.cmd_pub = self.node.create_publisher(Float64MultiArray, 'effort_commands', qos)
         self.estimates: list[list[float]] = []
         self.commands: list[list[float]] = []
         self.command_times: list[float] = []

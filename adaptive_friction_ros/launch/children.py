@@ -8,7 +8,7 @@ Stopping sends SIGINT, then SIGTERM, then SIGKILL to the group, so nothing is le
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import os
 from pathlib import Path
 import signal
@@ -65,7 +65,6 @@ class Child:
     proc: subprocess.Popen
     log: Path
     restarts: int = 0
-    exits: list[int] = field(default_factory=list)
 
     def tail(self, lines: int = LOG_TAIL) -> str:
         """Return the last ``lines`` lines of the log."""

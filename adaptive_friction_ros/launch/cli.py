@@ -63,24 +63,18 @@ def _duration(text: str) -> float:
     return value
 
 
-def _priority(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if not 0 <= value <= 99:
-        raise argparse.ArgumentTypeError(f'must be in 0..99: {text!r}')
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'must be >= 0: {text!r}')
-    return value
+def _integer(lo: int, hi: int | None = None):
+    """Return an argparse type: an integer in [lo, hi] (hi None: no upper bound)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+        if value < lo or (hi is not None and value > hi):
+            bound = f'in {lo}..{hi}' if hi is not None else f'>= {lo}'
+            raise argparse.ArgumentTypeError(f'must be {bound}: {text!r}')
+        return value
+    return parse
 
 
 def _namespace(text: str) -> str:
@@ -126,11 +120,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help='output directory (default: out/launcher/SCENARIO)')
     parser.add_argument('--record', metavar='DIR',
                         help='also record a rosbag2 (mcap) into DIR with the recorder node')
-    parser.add_argument('--rt-priority', type=_priority, default=0, metavar='N',
+    parser.add_argument('--rt-priority', type=_integer(0, 99), default=0, metavar='N',
                         help='realtime mode: run the nodes and the monitor of the launcher under '
                              'SCHED_FIFO priority N (1..99; needs CAP_SYS_NICE or an rtprio '
                              'limit, else a warning); 0 = normal scheduling (default)')
-    parser.add_argument('--restart', type=_count, default=0, metavar='N',
+    parser.add_argument('--restart', type=_integer(0), default=0, metavar='N',
                         help='realtime: restart a node that dies, up to N times, and go on; '
                              "the restarted node resumes from the graph's current state "
                              '(default 0: a node that dies ends the run, exit code 1)')

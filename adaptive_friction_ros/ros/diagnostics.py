@@ -59,8 +59,6 @@ class LoopDiagnostics:
         self.rejected: dict[tuple[str, str], int] = {}
         self.status = status
         self.hardware_id = hardware_id
-        self.last_values: dict[str, str] = {}
-        self.last_level = OK
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._timer = node.create_timer(1.0, self.publish,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -114,10 +112,8 @@ class LoopDiagnostics:
         values.update(extra)
         status = DiagnosticStatus(level=level, message=message, hardware_id=self.hardware_id,
                                   name=f'{self.node.get_fully_qualified_name()}: loop')
-        self.last_values = {k: _text(v) for k, v in values.items()
-                            if not (isinstance(v, float) and not math.isfinite(v))}
-        self.last_level = level
-        status.values = [KeyValue(key=k, value=v) for k, v in self.last_values.items()]
+        status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()
+                         if not (isinstance(v, float) and not math.isfinite(v))]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self._pub.publish(msg)

@@ -130,10 +130,6 @@ class LoopNode(Node):
         self._stamps[topic] = stamp_ns
         return True
 
-    def forget_stamps(self) -> None:
-        """Accept any stamp again (after a restart of the graph's clock)."""
-        self._stamps.clear()
-
     def reject(self, topic: str, exc: InputRejected) -> None:
         """Count a rejected message; log the kind now and then at most every few seconds."""
         topic = self.resolve_topic_name(topic)
