@@ -38,7 +38,7 @@ STAMP := $(VENV)/.afr-bootstrap-$(shell echo '$(PIP_PACKAGES)' | md5sum | cut -c
 PYTEST_ARGS ?=
 COLCON_ARGS ?=
 # The demo command, run with the install sourced and its executables on PATH.
-DEMO_CMD ?= launcher --scenario fig3e --mode realtime --params config/realtime.yaml --out out/demo
+DEMO_CMD ?= launcher --scenario fig3e --mode realtime --compose --params config/realtime.yaml --out out/demo
 
 # Run a command with the colcon install sourced (as `source install/setup.bash` does) and the
 # package's executables on PATH.

@@ -33,6 +33,7 @@ setup(
             'controller = adaptive_friction_ros.nodes.controller:main',
             'recorder = adaptive_friction_ros.nodes.recorder:main',
             'launcher = adaptive_friction_ros.launch.cli:main',
+            'container = adaptive_friction_ros.launch.container:main',
             'simulate = adaptive_friction_ros.cli.simulate:main',
             'analyze = adaptive_friction_ros.cli.analyze:main',
             'reproduce = adaptive_friction_ros.cli.reproduce:main',

@@ -59,10 +59,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--scenarios', default='fig6,fig8')
     parser.add_argument('--params', action='append', default=[], metavar='FILE',
                         help='params file layered over the scenario (launcher --params)')
+    parser.add_argument('--compose', action='store_true',
+                        help='run the nodes composed in one process (launcher --compose)')
+    parser.add_argument('--rt-priority', type=int, default=0, metavar='N',
+                        help='SCHED_FIFO priority of the nodes (launcher --rt-priority)')
     opts = parser.parse_args(argv)
     allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
     domain = allocator.acquire()
-    result: dict = {'load_average_1min': os.getloadavg()[0], 'params': opts.params}
+    result: dict = {'load_average_1min': os.getloadavg()[0], 'params': opts.params,
+                    'compose': opts.compose, 'rt_priority': opts.rt_priority}
     try:
         env = ros_env(domain, prefix=Path(os.environ.get(
             'AFR_INSTALL_PREFIX', REPO / 'install' / 'adaptive_friction_ros')))
@@ -71,7 +76,9 @@ def main(argv: list[str] | None = None) -> int:
                 # the last period of the reference (the motion the memory is learnt over)
                 period = float(load_scenario(name).params['reference']['period'][0])
                 args = ('--scenario', name, '--mode', 'realtime', '--duration',
-                        str(opts.duration), *[a for f in opts.params for a in ('--params', f)])
+                        str(opts.duration), *[a for f in opts.params for a in ('--params', f)],
+                        *(['--compose'] if opts.compose else []),
+                        *(['--rt-priority', str(opts.rt_priority)] if opts.rt_priority else []))
                 runs = []
                 for i in range(opts.runs + (1 if opts.load else 0)):
                     loaded = i == opts.runs

@@ -1,18 +1,27 @@
 #!/usr/bin/env python3
 """
-Benchmark the ROS graph: realtime fig3a timing and convergence, lockstep speed.
+Benchmark the ROS graph: realtime fig3a in each arrangement, lockstep speed, under load.
 
 Runs the installed ``launcher`` (install prefix from ``$AFR_INSTALL_PREFIX``, else
-``install/adaptive_friction_ros`` of the repository) on a free ROS domain id:
+``install/adaptive_friction_ros`` of the repository) on a free ROS domain id.  Each entry
+is one ``launcher --scenario fig3a --mode realtime --duration D`` run:
 
-* ``launcher --scenario fig3a --mode realtime --duration 10``: ``control_rate_hz``,
-  ``period_jitter_p99_us``, ``latency_p50_us``, ``latency_p99_us``, ``overruns`` (from
-  metrics.json ``timing``), ``khat_settling_time_s`` (|khat - kc| <= 5 % kc for good),
-  ``khat_final``, ``kc``;
-* the same with ``--params config/realtime.yaml`` (``stuck_learning: raise_only``), under
-  ``realtime_yaml``;
-* the same with ``--rt-priority 20`` (SCHED_FIFO nodes), under ``rt_priority_20``;
-* ``launcher --scenario fig3e --mode lockstep --duration 3``: ``lockstep_steps_per_s``.
+* ``processes``: one process per node (the default graph), controller ``trigger: state``;
+* ``composed``: ``--compose`` (one process, the EventsExecutor);
+* ``processes_timer`` / ``composed_timer``: the controller on its own cycle
+  (``trigger: timer``): the phase the state trigger removes;
+* ``composed_single``: ``--compose --executor single`` (the SingleThreadedExecutor);
+* ``processes_rt`` / ``composed_rt``: ``--rt-priority 20`` (SCHED_FIFO);
+
+with, per entry: ``control_rate_hz``, ``control_rate_error_pct``, ``period_jitter_p99_us``,
+``latency_p50_us``, ``latency_p99_us``, ``overruns`` (metrics.json ``timing``),
+``khat_settling_time_s`` (|khat - kc| <= 5 % kc for good), ``khat_final``, ``kc``,
+``rms_error``, ``cpu_share`` (cores, per process, from /proc over the run: graph.json),
+``graph_cpu_share`` (the nodes' processes, without the launcher's monitor) and
+``cycle_cost_us`` (per node: p50/p99 of its compute time per cycle, from /diagnostics).
+``lockstep``: ``launcher --scenario fig3e --mode lockstep --duration 3`` in steps/s, for
+both arrangements.  ``--load N`` starts N busy processes beside every run (``load`` in the
+JSON), so one can see how the loop degrades on a loaded machine; ``--only`` picks entries.
 
 Prints one JSON object (also ``load_average_1min`` at the start: the machine is shared).
 """
@@ -20,6 +29,7 @@ Prints one JSON object (also ``load_average_1min`` at the start: the machine is 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 from pathlib import Path
@@ -33,68 +43,128 @@ sys.path.insert(0, str(REPO / 'test'))
 
 from afr_testing import DomainAllocator, ros_env  # noqa: E402
 
+#: entry -> extra launcher arguments (the controller's trigger is a params file: TIMER)
+ENTRIES = {
+    'processes': (),
+    'composed': ('--compose',),
+    'processes_timer': ('TIMER',),
+    'composed_timer': ('--compose', 'TIMER'),
+    'composed_single': ('--compose', '--executor', 'single'),
+    'processes_rt': ('--rt-priority', '20'),
+    'composed_rt': ('--compose', '--rt-priority', '20'),
+}
+LOCKSTEP = {'processes': (), 'composed': ('--compose',)}
+
 
 def _prefix() -> Path:
     env = os.environ.get('AFR_INSTALL_PREFIX')
     return Path(env) if env else REPO / 'install' / 'adaptive_friction_ros'
 
 
-def run_launcher(env: dict, out: Path, *args: str) -> tuple[dict, str]:
-    """Run ``launcher ARGS --out OUT --no-plots``; return (metrics.json, stdout)."""
+def run_launcher(env: dict, out: Path, *args: str) -> tuple[dict, dict, str]:
+    """Run ``launcher ARGS --out OUT --no-plots``; return (metrics, graph.json, stdout)."""
     exe = _prefix() / 'lib' / 'adaptive_friction_ros' / 'launcher'
     proc = subprocess.run([str(exe), *args, '--out', str(out), '--no-plots'], env=env,
                           capture_output=True, text=True, timeout=600)
     if proc.returncode != 0:
         raise RuntimeError(f'launcher {" ".join(args)} failed ({proc.returncode}):\n'
                            f'{proc.stdout}\n{proc.stderr}')
-    return json.loads((out / 'metrics.json').read_text()), proc.stdout
+    return (json.loads((out / 'metrics.json').read_text()),
+            json.loads((out / 'graph.json').read_text()), proc.stdout)
 
 
-def realtime_figures(metrics: dict) -> dict:
-    """Return the figures of one realtime run from its metrics.json."""
+def cycle_costs(graph: dict) -> dict:
+    """Return node -> {p50, p99} compute time per cycle (us) from graph.json diagnostics."""
+    out = {}
+    for name, values in graph.get('diagnostics', {}).items():
+        if 'cycle_cost_p50_us' in values:
+            out[name.split(':')[0].rsplit('/', 1)[-1]] = {
+                'p50': float(values['cycle_cost_p50_us']),
+                'p99': float(values['cycle_cost_p99_us'])}
+    return out
+
+
+def realtime_figures(metrics: dict, graph: dict) -> dict:
+    """Return the figures of one realtime run from its metrics.json and graph.json."""
     timing = metrics['timing']
     rate = timing['control_rate_hz']
     return {
-        'scenario': metrics['scenario'], 'mode': 'realtime',
-        'duration_s': metrics['duration_s'],
         **{k: timing[k] for k in ('control_rate_hz', 'period_jitter_p99_us', 'latency_p50_us',
                                   'latency_p99_us', 'overruns')},
-        'control_rate_error_pct': abs(rate - 1000.0) / 10.0 if rate else None,
+        'control_rate_error_pct': round(abs(rate - 1000.0) / 10.0, 3) if rate else None,
         'khat_settling_time_s': metrics['khat_settling_time_s'][0],
         'khat_final': metrics['khat_final'][0], 'kc': metrics['kc_final'][0],
         'rms_error': metrics['rms_error'][0],
+        'cpu_share': graph['cpu_share'], 'graph_cpu_share': graph['graph_cpu_share'],
+        'cycle_cost_us': cycle_costs(graph),
     }
 
 
+@contextlib.contextmanager
+def busy_processes(n: int):
+    """Run ``n`` busy-looping processes for the duration of the block."""
+    procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                              stdin=subprocess.DEVNULL) for _ in range(n)]
+    try:
+        yield
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+
+
+def _args(extra: tuple[str, ...], timer: Path) -> list[str]:
+    """Return the launcher arguments of an entry (TIMER: the trigger-timer params file)."""
+    out: list[str] = []
+    for arg in extra:
+        out += ['--params', str(timer)] if arg == 'TIMER' else [arg]
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the two launcher runs and print the JSON object."""
+    """Run the launcher runs and print the JSON object."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--duration', type=float, default=10.0, help='realtime run, s')
-    parser.add_argument('--rt-priority', type=int, default=20,
-                        help='SCHED_FIFO priority of the second realtime run (0: skip it)')
-    parser.add_argument('--no-lockstep', action='store_true', help='skip the lockstep run')
+    parser.add_argument('--load', type=int, default=0, metavar='N',
+                        help='busy processes beside every run (default 0)')
+    parser.add_argument('--only', default='', metavar='NAMES',
+                        help='comma-separated entries to run (default: all): '
+                             + ', '.join(ENTRIES) + ', lockstep')
     opts = parser.parse_args(argv)
+    wanted = [n for n in opts.only.split(',') if n] or [*ENTRIES, 'lockstep']
+    unknown = sorted(set(wanted) - set(ENTRIES) - {'lockstep'})
+    if unknown:
+        parser.error(f'unknown entries {", ".join(unknown)}')
     allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
     domain = allocator.acquire()
-    result: dict = {'load_average_1min': os.getloadavg()[0]}
+    result: dict = {'load_average_1min': os.getloadavg()[0], 'load': opts.load,
+                    'scenario': 'fig3a', 'duration_s': opts.duration, 'cpus': os.cpu_count()}
     try:
         env = ros_env(domain, prefix=_prefix())
-        with tempfile.TemporaryDirectory() as tmp:
-            args = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration',
+        with tempfile.TemporaryDirectory() as tmp, busy_processes(opts.load):
+            timer = Path(tmp) / 'timer.yaml'
+            timer.write_text('/**/controller:\n  ros__parameters:\n    trigger: timer\n')
+            base = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration',
                     str(opts.duration))
-            result.update(realtime_figures(run_launcher(env, Path(tmp) / 'rt', *args)[0]))
-            result['realtime_yaml'] = realtime_figures(run_launcher(
-                env, Path(tmp) / 'rt_yaml', *args, '--params',
-                str(REPO / 'config' / 'realtime.yaml'))[0])
-            if opts.rt_priority:
-                result[f'rt_priority_{opts.rt_priority}'] = realtime_figures(run_launcher(
-                    env, Path(tmp) / 'rt_fifo', *args, '--rt-priority',
-                    str(opts.rt_priority))[0])
-            if not opts.no_lockstep:
-                _, text = run_launcher(env, Path(tmp) / 'ls', '--scenario', 'fig3e', '--mode',
-                                       'lockstep', '--duration', '3')
-                speed = re.search(r'lockstep speed (\d+) steps/s', text)
-                result['lockstep_steps_per_s'] = int(speed.group(1)) if speed else None
+            for name, extra in ENTRIES.items():
+                if name not in wanted:
+                    continue
+                sys.stderr.write(f'-- {name}\n')
+                metrics, graph, _ = run_launcher(env, Path(tmp) / name, *base,
+                                                 *_args(extra, timer))
+                result[name] = realtime_figures(metrics, graph)
+            if 'lockstep' in wanted:
+                result['lockstep'] = {}
+                for name, extra in LOCKSTEP.items():
+                    sys.stderr.write(f'-- lockstep {name}\n')
+                    _, graph, text = run_launcher(env, Path(tmp) / f'ls_{name}', '--scenario',
+                                                  'fig3e', '--mode', 'lockstep', '--duration',
+                                                  '3', *extra)
+                    speed = re.search(r'lockstep speed (\d+) steps/s', text)
+                    result['lockstep'][name] = {
+                        'steps_per_s': int(speed.group(1)) if speed else None,
+                        'cpu_share': graph['cpu_share'],
+                        'cycle_cost_us': cycle_costs(graph)}
     finally:
         allocator.release(domain)
     print(json.dumps(result))

@@ -10,7 +10,8 @@ Publishes ``joint_states`` (effort = effort applied over the last step) and
 * ``mode:=lockstep``: publishes ``/clock`` and advances exactly one step of ``1/rate_hz``
   per received command (sim time, stamps = step time from 0).
 
-The run starts when the ``~/start`` service (std_srvs/Trigger) is called, or without it
+The run starts when the ``~/start`` service (std_srvs/Trigger) is called (refused, with
+a message saying so, while no ``effort_commands`` publisher is matched), or without it
 with ``autostart:=true``: at once (realtime), or once every topic is matched (lockstep).
 ``max_steps`` (> 0) ends a lockstep run after that many steps.  Realtime watchdog: while
 the last command is older than ``command_timeout`` (a dead controller), the plant applies
@@ -36,6 +37,10 @@ from sensor_msgs.msg import JointState
 from sim_plant.models import make_plant
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+
+
+#: ``~/start``'s answer while no controller publishes effort_commands to the plant.
+NOT_MATCHED = 'not started: no effort_commands publisher matched yet'
 
 
 class PlantNode(LoopNode):
@@ -110,6 +115,11 @@ class PlantNode(LoopNode):
         if self.started:
             response.success, response.message = False, 'already running'
             return response
+        if not self.count_publishers(EFFORT_COMMANDS):
+            # across machines the graph can be seen before the plant has matched the
+            # controller; a start then would run open-loop until discovery catches up
+            response.success, response.message = False, NOT_MATCHED
+            return response
         self.start()
         response.success, response.message = True, f'started ({self.mode})'
         return response
@@ -134,6 +144,7 @@ class PlantNode(LoopNode):
 
     # -- stepping ----------------------------------------------------------------------------
     def _on_command(self, msg: Float64MultiArray) -> None:
+        start = time.perf_counter_ns()
         u = self.parse(EFFORT_COMMANDS, read_array, msg, self.n)
         if u is None:
             return
@@ -150,6 +161,7 @@ class PlantNode(LoopNode):
             self.get_logger().info(f'lockstep run complete: {self.steps} steps')
             return
         self._publish()
+        self.diagnostics.cost(start)
 
     def _fresh_command(self) -> list[float]:
         """Return the command to hold over this step: the latest, or zero once it is old."""
@@ -166,10 +178,12 @@ class PlantNode(LoopNode):
         return self._zero if old else self._u
 
     def _on_cycle(self) -> None:
+        start = time.perf_counter_ns()
         now = self.get_clock().now().nanoseconds
         self._step(self._fresh_command(), now - self._last_tick_ns)
         self._last_tick_ns = now
         self._publish()
+        self.diagnostics.cost(start)
 
     def _step(self, u: list[float], dt_ns: int) -> None:
         self.begin_cycle()

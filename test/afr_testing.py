@@ -27,7 +27,7 @@ LOCK_DIR = Path(os.environ.get('AFR_DOMAIN_LOCK_DIR', '/tmp/afr-domain-locks'))
 TAG_VARIABLE = 'AFR_TEST_PROCESS_TAG'
 
 EXECUTABLES = (
-    'plant', 'reference', 'estimator', 'controller', 'recorder', 'launcher',
+    'plant', 'reference', 'estimator', 'controller', 'recorder', 'launcher', 'container',
     'simulate', 'analyze', 'reproduce',
 )
 

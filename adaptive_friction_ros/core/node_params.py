@@ -11,15 +11,28 @@ from __future__ import annotations
 from adaptive_friction_ros.core.paramspec import ParamSpec
 from adaptive_friction_ros.core.topics import TOPIC_TYPES
 
-__all__ = ['PLANT_NODE', 'REFERENCE_NODE', 'ESTIMATOR_NODE', 'CONTROLLER_NODE', 'RECORDER']
+__all__ = ['EXECUTORS', 'PLANT_NODE', 'REFERENCE_NODE', 'ESTIMATOR_NODE', 'CONTROLLER_NODE',
+           'RECORDER']
 
 _MODE = ParamSpec('mode', 'str', 'realtime',
                   'Timing mode: realtime (wall-clock cycles at rate_hz) or lockstep (one step '
                   "per command, sim time from the plant's /clock).",
                   choices=('realtime', 'lockstep'), read_only=True)
 
+#: The executors a node (or the container) can spin on; the first is the default.  The
+#: MultiThreadedExecutor is not among them: measured in this rclpy, a composed fig3a ran
+#: at 32 Hz on it, and lockstep runs stalled at random steps (bench/README.md).
+EXECUTORS = ('events', 'single')
+
+_EXECUTOR = ParamSpec('executor', 'str', EXECUTORS[0],
+                      "The process's executor: events (rclpy.experimental.EventsExecutor: "
+                      'the lowest latency and CPU measured, bench/README.md) or single '
+                      '(SingleThreadedExecutor). In a container every node must agree.',
+                      choices=EXECUTORS, read_only=True)
+
 PLANT_NODE: tuple[ParamSpec, ...] = (
     _MODE,
+    _EXECUTOR,
     ParamSpec('autostart', 'bool', True,
               'Start without the plant/start service: at once (realtime), or once '
               '/joint_states, /effort_commands and /clock are matched (lockstep).',
@@ -33,10 +46,11 @@ PLANT_NODE: tuple[ParamSpec, ...] = (
               0.0, 10.0),
 )
 
-REFERENCE_NODE: tuple[ParamSpec, ...] = (_MODE,)
+REFERENCE_NODE: tuple[ParamSpec, ...] = (_MODE, _EXECUTOR)
 
 ESTIMATOR_NODE: tuple[ParamSpec, ...] = (
     _MODE,
+    _EXECUTOR,
     ParamSpec('state_timeout', 'float', 0.05,
               'realtime: a gap between two states longer than this (a plant restart, a '
               'stall) is not integrated as one step: the next state starts the estimator '
@@ -52,6 +66,14 @@ ESTIMATOR_NODE: tuple[ParamSpec, ...] = (
 
 CONTROLLER_NODE: tuple[ParamSpec, ...] = (
     _MODE,
+    _EXECUTOR,
+    ParamSpec('trigger', 'str', 'state',
+              'realtime: when a command is computed. state = as soon as the estimate of a '
+              "new joint state arrives (one command per state; the plant's period is the "
+              'clock; a state whose estimate never came is commanded with the last estimate '
+              'when the next state arrives), timer = on its own rate_hz cycle with the '
+              'newest inputs (adds up to one period of phase delay).',
+              choices=('state', 'timer'), read_only=True),
     ParamSpec('state_timeout', 'float', 0.05,
               'realtime watchdog: publish zero effort (and report STALE) while the joint '
               'state, the estimate or the reference is older than this, s; 0 = off.',
@@ -79,4 +101,5 @@ RECORDER: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('flush_interval', 'float', 1.0, 'Wall time between chunk flushes to disk, s.',
               0.0, 60.0, positive=True, read_only=True),
+    _EXECUTOR,
 )

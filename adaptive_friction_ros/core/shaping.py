@@ -49,6 +49,11 @@ class Shaping:
         return f'{type(self).__name__}(k={self.k:g}, mu={self.mu:g})'
 
 
+#: Above this argument expm1 overflows (e^709.8 is the largest double); the chord's
+#: difference form is exact there, since the two values differ by far more than rounding.
+_EXPM1_MAX = 700.0
+
+
 class PowerShaping(Shaping):
     r"""
     Friedland-Park shape :math:`g = k |v|^\mu`, :math:`g' = k \mu |v|^{\mu-1}`.
@@ -98,6 +103,8 @@ class ExponentialShaping(Shaping):
         ds = s1 - s0
         if ds == 0.0:
             return self.slope(s0)
+        if -self.mu * ds > _EXPM1_MAX:   # a large slow-down: no cancellation to avoid
+            return (self.value(s1) - self.value(s0)) / ds
         return -self.k * math.exp(-self.mu * s0) * math.expm1(-self.mu * ds) / ds
 
 
@@ -121,6 +128,8 @@ class LogSigmoidShaping(Shaping):
         ds = s1 - s0
         if ds == 0.0:
             return self.slope(s0)
+        if -self.mu * ds > _EXPM1_MAX:   # a large slow-down: no cancellation to avoid
+            return (self.value(s1) - self.value(s0)) / ds
         q0 = math.exp(-self.mu * s0)
         return -self.k * math.log1p(q0 * math.expm1(-self.mu * ds) / (1.0 + q0)) / ds
 

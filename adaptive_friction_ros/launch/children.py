@@ -16,8 +16,8 @@ import subprocess
 import time
 from typing import Callable, Sequence
 
-__all__ = ['Child', 'LaunchError', 'exit_text', 'find_executable', 'spawn', 'stop_group',
-           'PACKAGE']
+__all__ = ['Child', 'LaunchError', 'cpu_report', 'cpu_seconds', 'cpu_snapshot', 'exit_text',
+           'find_executable', 'spawn', 'stop_group', 'PACKAGE']
 
 PACKAGE = 'adaptive_friction_ros'
 LOG_TAIL = 15
@@ -43,6 +43,41 @@ def find_executable(name: str) -> Path:
         f'executable {name!r} of package {PACKAGE} not found on AMENT_PREFIX_PATH '
         f'({os.pathsep.join(prefixes) or "unset"}); build and source the install first '
         '(make build; source install/setup.bash)', code=2)
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """Return the CPU time (user + system, all threads) process ``pid`` used so far, s."""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii') as fh:
+            fields = fh.read().rsplit(')', 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def cpu_snapshot(children: Sequence[Child], recorder: Child | None) -> dict[str, float | None]:
+    """Return the CPU seconds used so far by each child process and by this process."""
+    times = os.times()
+    out = {c.name: cpu_seconds(c.proc.pid) for c in children}
+    if recorder is not None:
+        out['recorder'] = cpu_seconds(recorder.proc.pid)
+    out['launcher'] = times.user + times.system
+    return out
+
+
+def cpu_report(before: dict, after: dict, wall_s: float) -> dict:
+    """
+    Return graph.json's CPU figures between two :func:`cpu_snapshot` calls ``wall_s`` apart.
+
+    ``cpu_share``: cores used by each process; ``graph_cpu_share``: the sum over the nodes'
+    processes (not the launcher, not the recorder).
+    """
+    shares = {name: (None if before.get(name) is None or after.get(name) is None
+                     or wall_s <= 0 else round((after[name] - before[name]) / wall_s, 4))
+              for name in after}
+    nodes = [n for n in shares if n not in ('launcher', 'recorder')]
+    return {'wall_s': round(wall_s, 3), 'cpu_share': shares,
+            'graph_cpu_share': round(sum(shares[n] or 0.0 for n in nodes), 4)}
 
 
 def exit_text(code: int) -> str:

@@ -2,8 +2,8 @@
 ``launcher``: run a scenario as a ROS 2 graph of the installed nodes and collect the result.
 
 ``launcher --scenario NAME [--mode realtime|lockstep] [--duration S] [--params FILE ...]
-[--namespace NS] [--out DIR] [--record DIR] [--rt-priority N] [--restart N]
-[--no-plots]``.  Exit codes:
+[--namespace NS] [--compose] [--executor KIND] [--external NODES] [--out DIR]
+[--record DIR] [--rt-priority N] [--restart N] [--no-plots]``.  Exit codes:
 0 done, 1 a node died or the run failed, 2 bad arguments, scenario or parameters, or a
 graph with the same node names already runs in this domain and namespace, 130 interrupted.
 """
@@ -14,6 +14,7 @@ import argparse
 import sys
 from typing import Sequence
 
+from adaptive_friction_ros.core.node_params import EXECUTORS
 from adaptive_friction_ros.core.scenarios import list_scenarios, ScenarioError
 from adaptive_friction_ros.launch.children import LaunchError
 from adaptive_friction_ros.launch.launcher import Launcher, RunResult
@@ -41,8 +42,13 @@ def summary(result: RunResult) -> str:
                      f'overruns {t["overruns"]}')
     if result.steps_per_s:
         lines.append(f'  lockstep speed {result.steps_per_s:.0f} steps/s')
-    lines.append(f'  wrote {result.out_dir}/metrics.json, trace.npz'
-                 + (', figures' if len(result.files) > 2 else ''))
+    if result.graph.get('cpu_share'):
+        shares = result.graph['cpu_share']
+        lines.append(f'  cpu share (cores): graph {result.graph["graph_cpu_share"]:.2f} ('
+                     + ', '.join(f'{n} {v:.2f}' for n, v in shares.items() if v is not None)
+                     + ')')
+    lines.append(f'  wrote {result.out_dir}/metrics.json, trace.npz, graph.json'
+                 + (', figures' if len(result.files) > 3 else ''))
     return '\n'.join(lines)
 
 
@@ -99,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog='Examples:\n  launcher --scenario fig3a --mode lockstep --duration 3\n'
                '  launcher --scenario fig3a --mode realtime --record out/bags/fig3a\n'
                '  launcher --scenario fig3e --mode realtime --namespace /robot1\n'
+               '  launcher --scenario fig3a --mode realtime --compose\n'
                'Exit codes: 0 done, 1 a node died / the run failed, 2 bad arguments, '
                'scenario or parameters, or another graph with these node names in this '
                'domain and namespace, 130 interrupted (Ctrl-C).',
@@ -116,6 +123,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--namespace', type=_namespace, default='', metavar='NS',
                         help='run the whole graph in this ROS namespace (topics, services '
                              'and, in lockstep, the clock), e.g. /robot1 (default: the root)')
+    parser.add_argument('--compose', action='store_true',
+                        help='run plant, reference, estimator and controller in one process '
+                             'on one executor (the `container` executable) instead of one '
+                             'process each: lower latency and CPU, same topics and names; '
+                             'the recorder keeps its own process')
+    parser.add_argument('--executor', choices=EXECUTORS, default=None,
+                        help="every node's executor (default: the nodes' parameter, "
+                             f'{EXECUTORS[0]})')
+    parser.add_argument('--external', metavar='NODES', default='',
+                        help='comma-separated nodes of the graph started elsewhere (another '
+                             'machine, another network namespace) with the same scenario: '
+                             'reference, estimator, controller; the launcher waits for them '
+                             'instead of starting them')
     parser.add_argument('--out', metavar='DIR',
                         help='output directory (default: out/launcher/SCENARIO)')
     parser.add_argument('--record', metavar='DIR',
@@ -143,7 +163,9 @@ def main(args: Sequence[str] | None = None) -> int:
         launcher = Launcher(opts.scenario, mode=opts.mode, duration=opts.duration,
                             params=opts.params, namespace=opts.namespace, out_dir=opts.out,
                             record=opts.record, plots=not opts.no_plots,
-                            rt_priority=opts.rt_priority, restart=opts.restart)
+                            rt_priority=opts.rt_priority, restart=opts.restart,
+                            compose=opts.compose, executor=opts.executor,
+                            external=[n for n in opts.external.split(',') if n.strip()])
     except ScenarioError as exc:
         msg = str(exc)
         if 'unknown scenario' in msg and 'known' not in msg:

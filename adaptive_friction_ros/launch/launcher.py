@@ -25,11 +25,14 @@ import signal
 import time
 from typing import Any, Callable, Sequence
 
+from adaptive_friction_ros.core.node_params import EXECUTORS
 from adaptive_friction_ros.core.scenarios import load_scenario, Scenario, ScenarioError
-from adaptive_friction_ros.launch.children import (Child, exit_text, find_executable,
-                                                   LaunchError, spawn, stop_group)
-from adaptive_friction_ros.launch.runfile import (normalize_namespace, RunLock,
-                                                  write_run_params)
+from adaptive_friction_ros.launch.children import (Child, cpu_report, cpu_snapshot,
+                                                   exit_text, find_executable, LaunchError,
+                                                   spawn, stop_group)
+from adaptive_friction_ros.launch.observed import resume_arguments
+from adaptive_friction_ros.launch.runfile import (external_nodes, normalize_namespace,
+                                                  RunLock, write_run_params)
 
 __all__ = ['Launcher', 'RunResult', 'NODES']
 
@@ -50,6 +53,7 @@ class RunResult:
     timing: dict | None = None
     steps_per_s: float | None = None
     files: list[Path] = field(default_factory=list)
+    graph: dict = field(default_factory=dict)
 
 
 class Launcher:
@@ -60,12 +64,22 @@ class Launcher:
                  out_dir: str | Path | None = None, record: str | Path | None = None,
                  connect_timeout_s: float = 30.0, stall_timeout_s: float = 20.0,
                  plots: bool = True, rt_priority: int = 0, restart: int = 0,
-                 echo: Callable[[str], None] = print) -> None:
+                 compose: bool = False, executor: str | None = None,
+                 external: Sequence[str] = (), echo: Callable[[str], None] = print) -> None:
         if mode not in ('realtime', 'lockstep'):
             raise ScenarioError(f'unknown mode {mode!r}; known: realtime, lockstep')
         if restart and mode != 'realtime':
             raise ScenarioError('--restart needs --mode realtime (a lockstep run cannot '
                                 'lose a step; a node that dies ends it)')
+        if restart and compose:
+            raise ScenarioError('--restart restarts one node process; with --compose the '
+                                'nodes share one process (drop one of the two)')
+        if executor is not None and executor not in EXECUTORS:
+            raise ScenarioError(f'unknown executor {executor!r}; known: {", ".join(EXECUTORS)}')
+        self.compose = bool(compose)
+        self.executor = executor
+        self.external = external_nodes(external, NODES)   # waited for, not started
+        self.started_nodes = tuple(n for n in NODES if n not in self.external)
         self.restart = int(restart)
         if not 0 <= int(rt_priority) <= 99:
             raise ScenarioError(f'rt priority {rt_priority} is not in 0..99')
@@ -120,6 +134,7 @@ class Launcher:
     def start_children(self) -> None:
         """Start the recorder (when recording) and the four nodes."""
         run_params = write_run_params(self.scenario, mode=self.mode, namespace=self.namespace,
+                                      executor=self.executor,
                                       path=self.out_dir / 'params' / 'run.yaml')
         if self.record is not None:
             cmd = [str(find_executable('recorder')), *self._ros_args(), '-p',
@@ -128,7 +143,12 @@ class Launcher:
             if self.mode == 'lockstep':
                 cmd += ['-p', 'use_sim_time:=true']
             self.recorder = self._spawn('recorder', cmd)
-        for name in NODES:
+        if self.compose:   # one process, one executor (the recorder keeps its own)
+            cmd = [str(find_executable('container')), '--nodes', ','.join(self.started_nodes),
+                   *self._ros_args(), '--params-file', str(run_params)]
+            self.children.append(self._spawn('container', cmd))
+            return
+        for name in self.started_nodes:
             cmd = [str(find_executable(name)), *self._ros_args(), '--params-file',
                    str(run_params)]
             self.children.append(self._spawn(name, cmd))
@@ -151,32 +171,14 @@ class Launcher:
                 raise LaunchError(what)
             self.echo(f'[launcher] {what}\n[launcher] restarting {child.name} '
                       f'({child.restarts + 1} of {self.restart})')
-            cmd = child.cmd + self._resume_args(child.name)
+            cmd = child.cmd + (resume_arguments(self._monitor.observed, child.name)
+                               if self._monitor is not None else [])
             restarted = spawn(child.name, cmd, child.log, append=True, prepare=self._prioritize)
             restarted.cmd, restarted.restarts = child.cmd, child.restarts + 1
             self.children[i] = restarted
         if self.recorder is not None and self.recorder.proc.poll() is not None:
             raise LaunchError(f"node 'recorder' {exit_text(self.recorder.proc.poll())}; last "
                               f'log lines ({self.recorder.log}):\n{self.recorder.tail()}')
-
-    def _resume_args(self, name: str) -> list[str]:
-        """Return the ``-p`` arguments that resume a restarted node from the graph's state."""
-        monitor = self._monitor
-        if monitor is None:
-            return []
-
-        def param(key: str, values) -> list[str]:
-            return ['-p', f'{key}:=[' + ', '.join(f'{float(v)!r}' for v in values) + ']']
-        if name == 'estimator':
-            khat = monitor.observed.last('khat')
-            return param('khat_initial', [max(k, 0.0) for k in khat]) if khat else []
-        if name == 'plant':
-            state = monitor.observed.last_state()
-            args = ['-p', 'autostart:=true']        # no plant/start call in the middle of a run
-            if state is not None:
-                args += param('initial_position', state[1]) + param('initial_velocity', state[2])
-            return args
-        return []
 
     def stop_children(self) -> None:
         """Stop the nodes (SIGINT, then SIGTERM, then SIGKILL), the recorder last."""
@@ -208,7 +210,8 @@ class Launcher:
             self._refuse_other_graphs(monitor, where)
             self.start_children()
             self.echo(f'[launcher] {self.scenario.name} ({self.mode}, {where}): waiting for '
-                      'the graph')
+                      'the graph' + (f' (started elsewhere: {", ".join(self.external)})'
+                                     if self.external else ''))
             self._wait(lambda: monitor.connected(), self.connect_timeout_s, monitor,
                        lambda: 'the graph did not connect in '
                        f'{self.connect_timeout_s:g} s: {monitor.missing_text}',
@@ -218,6 +221,7 @@ class Launcher:
             except RuntimeError as exc:
                 raise LaunchError(str(exc)) from None
             t0 = time.monotonic()
+            cpu0 = cpu_snapshot(self.children, self.recorder)
             clock = 'sim time' if self.mode == 'lockstep' else 'wall-clock time'
             self.echo(f'[launcher] running {self.scenario.duration:g} s of {clock}')
             if self.mode == 'lockstep':
@@ -226,6 +230,9 @@ class Launcher:
                 self._wait(lambda: time.monotonic() - t0 >= self.scenario.duration, None,
                            monitor, '')
             wall = time.monotonic() - t0
+            graph = {'compose': self.compose, 'mode': self.mode,
+                     **cpu_report(cpu0, cpu_snapshot(self.children, self.recorder), wall),
+                     'diagnostics': dict(sorted(monitor.diagnostics.items()))}
             if self.rt_priority and not self._rt_failed:  # decoding is no realtime work
                 os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
             try:
@@ -240,13 +247,13 @@ class Launcher:
             lock.release()
             for s, handler in old.items():
                 signal.signal(s, handler)
-        return self._write(trace, timing, wall)
+        return self._write(trace, timing, wall, graph)
 
     def _refuse_other_graphs(self, monitor, where: str) -> None:
         """Watch the graph for DISCOVERY_S; refuse (code 2) if another graph is there."""
         deadline = time.monotonic() + DISCOVERY_S
         while time.monotonic() < deadline:
-            found = monitor.intruders(started=False)
+            found = monitor.intruders(started=False, external=self.external)
             if found:
                 raise LaunchError(f'another graph runs in {where}: {"; ".join(found)}; give '
                                   'this run its own --namespace or ROS_DOMAIN_ID', code=2)
@@ -294,17 +301,20 @@ class Launcher:
                 raise LaunchError(f'lockstep run stalled at step {rows} of {steps}: '
                                   + monitor.observed.progress_text())
 
-    def _write(self, trace, timing: dict | None, wall: float) -> RunResult:
+    def _write(self, trace, timing: dict | None, wall: float, graph: dict) -> RunResult:
         from adaptive_friction_ros.core.metrics import compute_metrics
 
         metrics = compute_metrics(trace, source='launcher', mode=self.mode, timing=timing)
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        files = [self.out_dir / 'metrics.json', trace.save(self.out_dir / 'trace.npz')]
+        files = [self.out_dir / 'metrics.json', trace.save(self.out_dir / 'trace.npz'),
+                 self.out_dir / 'graph.json']
         files[0].write_text(json.dumps(metrics, indent=2) + '\n')
+        files[2].write_text(json.dumps(graph, indent=2) + '\n')
         if self.plots:
             from adaptive_friction_ros.plots import write_figures
             files += write_figures(trace, self.out_dir,
                                    title=f'{self.scenario.name} (launcher, {self.mode})')
         rate = trace.n_steps / wall if wall > 0 else None
         return RunResult(metrics=metrics, out_dir=self.out_dir, trace=trace, timing=timing,
-                         steps_per_s=rate if self.mode == 'lockstep' else None, files=files)
+                         steps_per_s=rate if self.mode == 'lockstep' else None, files=files,
+                         graph=graph)

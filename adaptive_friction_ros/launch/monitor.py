@@ -23,6 +23,7 @@ from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.launch.observed import ObservedRun, TOPICS
 from adaptive_friction_ros.launch.runfile import node_name
 from adaptive_friction_ros.ros.qos import stream_qos
+from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -69,6 +70,10 @@ class Monitor:
         qos = stream_qos(mode)
         self.subs = {key: self.node.create_subscription(cls, topic, _unused, qos, raw=True)
                      for key, (topic, cls) in TOPICS.items()}
+        #: The last /diagnostics values of each node of this graph, by status name.
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        self._diag_sub = self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS,
+                                                       _unused, 50)
         self.start_client = self.control.create_client(Trigger, 'plant/start')
         self._calling = False
         self.missing: list[str] = ['(graph not checked yet)']
@@ -89,6 +94,13 @@ class Monitor:
                         break
                     add(key, taken[0], taken[1])
                     total += 1
+        sub = self._diag_sub
+        with sub.handle:
+            while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
+                for status in taken[0].status:
+                    if status.name.rsplit(': ', 1)[0].rsplit('/', 1)[0] == self.namespace:
+                        self.diagnostics[status.name] = {kv.key: kv.value
+                                                         for kv in status.values}
         return total
 
     # -- graph ------------------------------------------------------------------------------
@@ -125,23 +137,25 @@ class Monitor:
         self.missing = missing
         return not missing
 
-    def intruders(self, *, started: bool, ghosts: dict[str, int] | None = None) -> list[str]:
+    def intruders(self, *, started: bool, ghosts: dict[str, int] | None = None,
+                  external: tuple[str, ...] = ()) -> list[str]:
         """
         Return what shows another graph in this domain and namespace (empty: none).
 
         Before the children start no node of the graph's names may exist; after, each may
         exist once (ours), plus ``ghosts[name]`` times (a killed node of ours stays on the
-        graph until its DDS lease expires); another launcher's monitor is an intruder at
-        any time.
+        graph until its DDS lease expires); the ``external`` nodes (started elsewhere for
+        this run) may exist once from the start; another launcher's monitor is an intruder
+        at any time.
         """
         counts: dict[str, int] = {}
         for name, ns in self.node.get_node_names_and_namespaces():
             full = node_name(ns.rstrip('/'), name)
             counts[full] = counts.get(full, 0) + 1
         found = []
-        allowed = 1 if started else 0
         for name in GRAPH_NODES:
             full = node_name(self.namespace, name)
+            allowed = 1 if started or name in external else 0
             if counts.get(full, 0) > allowed + (ghosts or {}).get(name, 0):
                 found.append(f'node {full} (x{counts[full]})')
         me = node_name(self.namespace, MONITOR_NAME)
@@ -170,18 +184,29 @@ class Monitor:
         return 'missing ' + ', '.join(self.missing) if self.missing else 'nothing missing'
 
     def start_plant(self, wait_step: Callable[[], None], timeout_s: float = 10.0) -> None:
-        """Call ``plant/start``; ``wait_step()`` spins (and checks the children) meanwhile."""
-        future = self.start_client.call_async(Trigger.Request())
+        """
+        Call ``plant/start``; ``wait_step()`` spins (and checks the children) meanwhile.
+
+        While the plant answers that it has not matched a controller yet (discovery across
+        machines lags behind what the launcher sees), the call is repeated.
+        """
         deadline = time.monotonic() + timeout_s
         self._calling = True
         try:
-            while not future.done():
-                wait_step()
+            while True:
+                future = self.start_client.call_async(Trigger.Request())
+                while not future.done():
+                    wait_step()
+                    if time.monotonic() > deadline:
+                        raise RuntimeError('plant/start did not answer in time')
+                result = future.result()
+                if result is None or not result.message.startswith('not started: no '):
+                    break
                 if time.monotonic() > deadline:
-                    raise RuntimeError('plant/start did not answer in time')
+                    raise RuntimeError(f'plant/start refused: {result.message}')
+                wait_step()
         finally:
             self._calling = False
-        result = future.result()
         if result is None or not result.success:
             raise RuntimeError('plant/start refused: '
                                + (result.message if result is not None else 'no response'))

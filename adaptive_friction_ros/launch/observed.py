@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-__all__ = ['ObservedRun', 'TOPICS']
+__all__ = ['ObservedRun', 'TOPICS', 'resume_arguments']
 
 #: The observed streams: key -> (topic, message type).
 TOPICS = {'state': (topics.JOINT_STATES, JointState), 'ref': (topics.REFERENCE, JointTrajectory),
@@ -221,3 +221,25 @@ class ObservedRun:
             sent, cmd_arrivals = sent[keep], cmd_arrivals[keep]
         return loop_timing(sent, arrivals, stamps, nominal_ns=self.scenario.dt_ns,
                            command_arrivals=cmd_arrivals)
+
+
+def resume_arguments(observed: ObservedRun, name: str) -> list[str]:
+    """
+    Return the ``-p`` arguments that resume a restarted node from the graph's state.
+
+    The estimator resumes from the last estimate seen, the plant from the last state seen
+    (and starts by itself: no plant/start call in the middle of a run); the controller
+    and the reference hold no state.
+    """
+    def param(key: str, values) -> list[str]:
+        return ['-p', f'{key}:=[' + ', '.join(f'{float(v)!r}' for v in values) + ']']
+    if name == 'estimator':
+        khat = observed.last('khat')
+        return param('khat_initial', [max(k, 0.0) for k in khat]) if khat else []
+    if name == 'plant':
+        state = observed.last_state()
+        args = ['-p', 'autostart:=true']
+        if state is not None:
+            args += param('initial_position', state[1]) + param('initial_velocity', state[2])
+        return args
+    return []

@@ -18,19 +18,36 @@ import fcntl
 import os
 from pathlib import Path
 import tempfile
-from typing import Any
+from typing import Any, Sequence
 
 from adaptive_friction_ros.core.params import LOOP_SECTIONS
-from adaptive_friction_ros.core.scenarios import Scenario
+from adaptive_friction_ros.core.scenarios import Scenario, ScenarioError
 import yaml
 
-__all__ = ['normalize_namespace', 'node_name', 'write_run_params', 'RunLock']
+__all__ = ['external_nodes', 'normalize_namespace', 'node_name', 'write_run_params', 'RunLock']
 
 
 def normalize_namespace(text: str | None) -> str:
     """Return '' (the root) or '/a/b' for a namespace given as 'a/b', '/a/b/' or '/'."""
     text = (text or '').strip().strip('/')
     return '/' + text if text else ''
+
+
+def external_nodes(names: Sequence[str], nodes: Sequence[str]) -> tuple[str, ...]:
+    """
+    Return the ``--external`` nodes in graph order (raise ScenarioError for a bad one).
+
+    Any node but the plant may run elsewhere: the launcher starts the plant, calls its
+    ``start`` and counts the run from there.
+    """
+    unknown = sorted(set(names) - set(nodes))
+    if unknown:
+        raise ScenarioError(f'--external: unknown node(s) {", ".join(unknown)}; known: '
+                            f'{", ".join(nodes)}')
+    if 'plant' in names:
+        raise ScenarioError('--external: the plant must be started by the launcher (it '
+                            'calls plant/start and counts the run from there)')
+    return tuple(n for n in nodes if n in names)
 
 
 def node_name(namespace: str, name: str) -> str:
@@ -43,13 +60,21 @@ class _Dumper(yaml.SafeDumper):
         return True
 
 
-def write_run_params(scenario: Scenario, *, mode: str, namespace: str, path: Path) -> Path:
-    """Write the run's params file (see the module docstring); return its path."""
+def write_run_params(scenario: Scenario, *, mode: str, namespace: str, path: Path,
+                     executor: str | None = None) -> Path:
+    """
+    Write the run's params file (see the module docstring); return its path.
+
+    ``executor`` (events or single) is written into every node's section; None keeps
+    the scenario's (default: the nodes' own default).
+    """
     lockstep = mode == 'lockstep'
     data: dict[str, Any] = {}
     for section in LOOP_SECTIONS:
         values = dict(scenario.params[section])
         values['mode'] = mode
+        if executor is not None:
+            values['executor'] = executor
         if section == 'plant':
             values['autostart'] = False              # the launcher calls plant/start
             values['max_steps'] = scenario.steps if lockstep else 0

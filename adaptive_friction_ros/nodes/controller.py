@@ -6,10 +6,17 @@ latest wins); publishes ``effort_commands`` (std_msgs/Float64MultiArray efforts 
 order: the convention of ros2_control's forward_command_controller, so it can be remapped
 onto real hardware).  Every command is finite and within ``effort_limit``.
 
-* ``mode:=realtime``: a fixed-rate cycle at ``rate_hz`` uses the latest inputs (the
-  reference sample carried to the state's stamp by its derivatives); a cycle without a new
-  state counts as a stale input.  Latency = command publish time minus the
-  stamp of the state it was built from (the plant stamps states when it samples them).
+* ``mode:=realtime``: one command per joint state, from the latest inputs (the reference
+  sample carried to the state's stamp by its derivatives).  ``trigger:=state`` (default)
+  computes it as soon as the estimate built from that state arrives, so the plant's period
+  is the loop's clock and the command waits for nothing (a state whose estimate never came
+  is commanded with the last estimate when the next state arrives); each plant period
+  without a state counts as a stale input (a missed cycle), and the input watchdog runs
+  every 10 ms.  ``trigger:=timer`` computes on the controller's own ``rate_hz`` cycle with
+  the newest inputs (up to a period of phase delay); a cycle without a new state counts
+  as a stale input.
+  Latency = command publish time minus the stamp of the state it was built from (the
+  plant stamps states when it samples them).
   Watchdog: once the loop has run, while the joint state, the estimate or the reference is
   older than ``state_timeout``, the command is exactly zero effort and /diagnostics reports
   STALE; control resumes when fresh inputs return (before its first inputs the controller
@@ -25,7 +32,6 @@ effect at the next command.
 
 from __future__ import annotations
 
-import array
 import time
 
 from adaptive_friction_ros.core.control import make_controller
@@ -34,17 +40,21 @@ from adaptive_friction_ros.core.timebase import period_ns, seconds
 from adaptive_friction_ros.core.topics import (EFFORT_COMMANDS, FRICTION_ESTIMATE,
                                                JOINT_STATES, REFERENCE)
 from adaptive_friction_ros.ros.diagnostics import STALE
+from adaptive_friction_ros.ros.histogram import WindowedHistogram
 from adaptive_friction_ros.ros.loop_node import LoopNode
 from adaptive_friction_ros.ros.messages import JointOrder, read_array, stamp_to_ns
 from adaptive_friction_ros.ros.qos import publisher_qos, stream_qos
 from adaptive_friction_ros.ros.runner import run_node
-import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 _LATENCY_WINDOW = 16384
+#: trigger state: period of the input watchdog (the commands follow the states), ns.
+_WATCHDOG_PERIOD_NS = 10_000_000
+#: trigger state: at most this many states wait for their command (a longer backlog is old).
+_MAX_OWED = 3
 
 
 class ControllerNode(LoopNode):
@@ -60,8 +70,8 @@ class ControllerNode(LoopNode):
         self._n_estimates = 0
         self._used_state: int | None = None
         self._last_cmd_stamp: int | None = None
-        self._latency = array.array('d', bytes(8 * _LATENCY_WINDOW))
-        self._n_latency = 0
+        self._latency = WindowedHistogram(window=_LATENCY_WINDOW, bin_width=1.0,
+                                          limit=100000.0)
         self.commands = 0
         self.compensate: bool | None = None
         self._weight = 1.0          # share of the feed-forward applied (ramps on a switch)
@@ -69,6 +79,9 @@ class ControllerNode(LoopNode):
         self.stale: list[str] = []
         self.watchdog_trips = 0
         self._running = False       # all inputs have been fresh once
+        self._owed = 0              # trigger state: states not yet commanded
+        self._owed_since = 0        # arrival of the oldest of them, ns
+        self._cycle_states = 0      # states received by the last rate_hz cycle
         super().__init__('controller')
         values = self.parameters.values
         self.joints = JointOrder(values['joints'])
@@ -81,8 +94,13 @@ class ControllerNode(LoopNode):
         self.create_subscription(JointTrajectory, REFERENCE, self._on_reference, qos)
         self.create_subscription(Float64MultiArray, FRICTION_ESTIMATE, self._on_estimate, qos)
         self.create_service(SetBool, '~/enable_compensation', self._on_enable)
+        self.on_state_trigger = self.mode == 'realtime' and values['trigger'] == 'state'
         if self.mode == 'realtime':
-            self.timer = self.create_cycle(period_ns(values['rate_hz']), self._on_timer)
+            self.period_ns = period_ns(values['rate_hz'])
+            # trigger state: the cycle is only the watchdog, which needs no kHz wake-ups
+            cycle_ns = max(self.period_ns, _WATCHDOG_PERIOD_NS) if self.on_state_trigger \
+                else self.period_ns
+            self.timer = self.create_cycle(cycle_ns, self._on_timer)
         self.get_logger().info(f'controller {self.controller.label} joints={values["joints"]} '
                                f'mode={self.mode}')
 
@@ -118,14 +136,13 @@ class ControllerNode(LoopNode):
         level, message, _ = super().status()
         if self.stale:
             level, message = STALE, 'zero effort: no fresh ' + ', '.join(self.stale)
-        n = min(self._n_latency, _LATENCY_WINDOW)
+        n = len(self._latency)
         extra = {'commands': self.commands, 'compensation': self.compensate,
                  'compensation_weight': self._weight, 'law': self.controller.law,
                  'latency_samples': n, 'watchdog_trips': self.watchdog_trips}
         if n:
-            lat = np.frombuffer(self._latency, dtype=np.float64, count=n)
-            extra['latency_p50_us'] = float(np.percentile(lat, 50.0))
-            extra['latency_p99_us'] = float(np.percentile(lat, 99.0))
+            extra['latency_p50_us'] = self._latency.percentile(50.0)
+            extra['latency_p99_us'] = self._latency.percentile(99.0)
         return level, message, extra
 
     # -- services and inputs -------------------------------------------------------------------
@@ -143,11 +160,25 @@ class ControllerNode(LoopNode):
         stamp = stamp_to_ns(msg.header.stamp)
         if not self.newer(JOINT_STATES, stamp):
             return
+        last = self._state
         self._state = (stamp, state[0], state[1])
-        self._arrived[JOINT_STATES] = time.monotonic_ns()
+        self._arrived[JOINT_STATES] = now = time.monotonic_ns()
         self._n_states += 1
         if self.mode == 'lockstep':
             self._lockstep()
+        elif self.on_state_trigger:
+            if last is not None and stamp - last[0] > 3 * self.period_ns // 2:
+                # plant periods without a state: missed cycles
+                self.diagnostics.stale_inputs += round((stamp - last[0]) / self.period_ns) - 1
+            # every state owes one command; a command pays the oldest debt (a burst of
+            # states after a late cycle is commanded state by state as estimates come)
+            self._owed = min(self._owed + 1, _MAX_OWED)
+            if self._owed == 1:
+                self._owed_since = now
+            elif now - self._owed_since >= self.period_ns // 2:
+                # an older state waited half a period for its estimate: it is lost, so
+                # command with the last estimate now rather than wait for another
+                self._pay_command(now)
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         sample = self.parse(REFERENCE, self.joints.trajectory_point, msg)
@@ -170,6 +201,8 @@ class ControllerNode(LoopNode):
         self._n_estimates += 1
         if self.mode == 'lockstep':
             self._lockstep()
+        elif self.on_state_trigger and self._owed:
+            self._pay_command(time.monotonic_ns())
 
     # -- control -------------------------------------------------------------------------------
     def _lockstep(self) -> None:
@@ -200,6 +233,19 @@ class ControllerNode(LoopNode):
         return not stale
 
     def _on_timer(self) -> None:
+        """Run the cycle: the command (trigger timer), else the watchdog of the inputs."""
+        if not self.on_state_trigger:
+            self._realtime_command()
+            return
+        if not self._watchdog() and self._running and self.writer.publish_values(self._zero):
+            self.commands += 1
+
+    def _pay_command(self, now: int) -> None:
+        self._owed -= 1
+        self._owed_since = now
+        self._realtime_command()
+
+    def _realtime_command(self) -> None:
         self.diagnostics.tick()
         state, ref = self._state, self._ref
         if not self._watchdog():
@@ -212,11 +258,10 @@ class ControllerNode(LoopNode):
         self._used_state = self._n_states
         # the newest reference, carried to the state's stamp (the estimator does the same)
         self._command(state, sample_at(ref[1], seconds(state[0] - ref[0])))
-        latency = self.get_clock().now().nanoseconds - state[0]
-        self._latency[self._n_latency % _LATENCY_WINDOW] = latency / 1e3
-        self._n_latency += 1
+        self._latency.add((self.get_clock().now().nanoseconds - state[0]) / 1e3)
 
     def _command(self, state, ref) -> None:
+        start = time.perf_counter_ns()
         self.begin_cycle()
         target = 1.0 if self.compensate else 0.0
         if self._weight != target:
@@ -229,6 +274,7 @@ class ControllerNode(LoopNode):
             self.diagnostics.saturated += 1
         if self.writer.publish_values(u):
             self.commands += 1
+        self.diagnostics.cost(start)
 
 
 def main(args: list[str] | None = None) -> int:

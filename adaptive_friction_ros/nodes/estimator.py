@@ -26,6 +26,7 @@ from the current estimate.
 from __future__ import annotations
 
 from collections import deque
+import time
 from typing import Sequence
 
 from adaptive_friction_ros.core.estimators import make_estimator
@@ -199,6 +200,7 @@ class EstimatorNode(LoopNode):
 
     def _step(self, stamp: int, x: Sequence[float], v: Sequence[float], u: Sequence[float],
               ref: tuple | None) -> None:
+        start = time.perf_counter_ns()
         self.diagnostics.tick()
         if self.start is not None and not self.start.closed:
             # realtime: learn from the state the loop closes at (the reference's time 0)
@@ -232,6 +234,7 @@ class EstimatorNode(LoopNode):
             elif self._pinned_since[i] is None:
                 self._pinned_since[i] = stamp
         self.writer.publish_values(khat)
+        self.diagnostics.cost(start)
 
 
 def main(args: list[str] | None = None) -> int:

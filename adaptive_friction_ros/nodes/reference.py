@@ -15,6 +15,8 @@ velocities, accelerations); ``header.stamp`` is the time the sample belongs to.
 
 from __future__ import annotations
 
+import time
+
 from adaptive_friction_ros.core.references import make_reference
 from adaptive_friction_ros.core.timebase import period_ns, seconds
 from adaptive_friction_ros.core.topics import CLOCK, JOINT_STATES, REFERENCE
@@ -87,6 +89,7 @@ class ReferenceNode(LoopNode):
         self._publish(t_ns, seconds(t_ns))
 
     def _publish(self, stamp_ns: int, t: float) -> None:
+        start = time.perf_counter_ns()
         self.begin_cycle()
         pos, vel, acc = self.reference.sample(t)
         msg = self._msg
@@ -94,6 +97,7 @@ class ReferenceNode(LoopNode):
         point = msg.points[0]
         point.positions, point.velocities, point.accelerations = pos, vel, acc
         self.writer.publish(msg)
+        self.diagnostics.cost(start)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,11 +1,17 @@
 """
-Fixed-rate cycles on absolute deadlines (steady clock), run by :mod:`.runner`.
+Fixed-rate cycles on absolute deadlines (steady clock).
 
 An rclpy timer drops every period it fires late by more than a period, so a busy machine
 loses cycles and the rate sags.  A :class:`FixedRate` deadline advances by exactly one
 period per cycle, as ros2_control's control loop does: a late cycle runs at once and the
-next one on its own deadline; only after ``resync_periods`` missed periods is the schedule
+missed ones right after it; only after ``resync_periods`` missed periods is the schedule
 restarted from now (each restart counts in ``resyncs``).
+
+The wake-up is an rclpy steady-clock timer of the same period (:meth:`LoopNode.create_cycle
+<adaptive_friction_ros.ros.loop_node.LoopNode.create_cycle>`), created after the first
+deadline is set, so each firing finds its cycle due: the executor then waits on its timer
+queue instead of being polled with sub-millisecond timeouts (each ``spin_once`` that times
+out costs tens of microseconds of CPU in this rclpy).
 """
 
 from __future__ import annotations
@@ -27,10 +33,21 @@ class FixedRate:
         self.next_ns = time.monotonic_ns() + self.period_ns
         self.resyncs = 0
         self.cancelled = False
+        self.timer = None           # the rclpy timer that wakes the cycle, if any
 
     def cancel(self) -> None:
         """Stop calling the callback (as ``Timer.cancel``)."""
         self.cancelled = True
+        if self.timer is not None:
+            self.timer.cancel()
+
+    def run_pending(self, now_ns: int | None = None) -> int:
+        """Run every cycle due by ``now_ns`` (default: now); return how many ran."""
+        now = time.monotonic_ns() if now_ns is None else now_ns
+        runs = 0
+        while self.run_due(now):
+            runs += 1
+        return runs
 
     def run_due(self, now_ns: int) -> bool:
         """Run the cycle if its deadline has passed; return whether it ran."""

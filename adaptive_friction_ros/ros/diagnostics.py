@@ -2,23 +2,24 @@
 /diagnostics for every node: loop rate, period jitter, overruns, inputs, faults.
 
 :class:`LoopDiagnostics` is fed once per cycle (:meth:`~LoopDiagnostics.tick`: one
-monotonic clock read and a store into a preallocated ring) and by event counters; a 1 Hz
-steady-clock timer publishes one diagnostic_msgs/DiagnosticStatus named
-``<node>: loop``.  Nothing is logged per cycle and every value published is a finite number
-or a word: a figure that is not defined yet (the jitter before two cycles, or in lockstep,
-where the period is the machine's speed) is left out, never sent as ``nan``.
+monotonic clock read and a windowed-histogram update, :meth:`~LoopDiagnostics.cost`: the
+cycle's compute time) and by event counters; a 1 Hz steady-clock timer publishes one
+diagnostic_msgs/DiagnosticStatus named ``<node>: loop``.  The percentiles come from
+histograms kept incrementally (:mod:`.histogram`), so a report never stalls the loop.
+Nothing is logged per cycle and every value published is a finite number or a word: a
+figure that is not defined yet (the jitter before two cycles, or in lockstep, where the
+period is the machine's speed) is left out, never sent as ``nan``.
 """
 
 from __future__ import annotations
 
-import array
 import math
 import time
 from typing import Any, Callable
 
 from adaptive_friction_ros.core.timebase import NS_PER_S
+from adaptive_friction_ros.ros.histogram import WindowedHistogram
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -39,16 +40,17 @@ class LoopDiagnostics:
     (periods longer than 1.5 nominal periods), ``stale_inputs``, ``rejected_messages`` (total)
     and one ``rejected <topic> <reason>`` count per kind seen, ``saturated``; in realtime
     also ``period_jitter_p99_us`` (p99 of |period - nominal| over the last ``window``
-    cycles).  ``status()`` adds the node's own level, message and values.
+    cycles, 1 us resolution); once cycles are timed, ``cycle_cost_p50_us`` and
+    ``cycle_cost_p99_us`` (the node's compute time per cycle, its callbacks from input to
+    publish).  ``status()`` adds the node's own level, message and values.
     """
 
     def __init__(self, node: Node, *, nominal_rate_hz: float | None, status: Status,
                  window: int = 4096, hardware_id: str = 'adaptive_friction_ros') -> None:
         self.node = node
         self.nominal_ns = (NS_PER_S / nominal_rate_hz) if nominal_rate_hz else None
-        self._ring = array.array('d', bytes(8 * window))
-        self._window = window
-        self._periods = 0
+        self._jitter = WindowedHistogram(window=window, bin_width=1.0, limit=20000.0)
+        self._cost = WindowedHistogram(window=window, bin_width=1.0, limit=20000.0)
         self._last_ns: int | None = None
         self._report_cycles = 0
         self._report_ns = time.monotonic_ns()
@@ -66,14 +68,17 @@ class LoopDiagnostics:
     def tick(self) -> None:
         """Record the start of one cycle."""
         now = time.monotonic_ns()
-        if self._last_ns is not None:
+        if self._last_ns is not None and self.nominal_ns is not None:
             period = now - self._last_ns
-            self._ring[self._periods % self._window] = period
-            self._periods += 1
-            if self.nominal_ns is not None and period > 1.5 * self.nominal_ns:
+            self._jitter.add(abs(period - self.nominal_ns) / 1e3)
+            if period > 1.5 * self.nominal_ns:
                 self.overruns += 1
         self._last_ns = now
         self.cycles += 1
+
+    def cost(self, start_ns: int) -> None:
+        """Record one cycle's compute time, from ``start_ns`` (``time.perf_counter_ns``)."""
+        self._cost.add((time.perf_counter_ns() - start_ns) / 1e3)
 
     def count_rejected(self, topic: str, reason: str) -> int:
         """Count one rejected message; return the count of that (topic, reason)."""
@@ -94,11 +99,11 @@ class LoopDiagnostics:
                                'overruns': self.overruns, 'stale_inputs': self.stale_inputs,
                                'rejected_messages': self.rejected_messages,
                                'saturated': self.saturated}
-        n = min(self._periods, self._window)
-        if n and self.nominal_ns is not None:
-            periods = np.frombuffer(self._ring, dtype=np.float64, count=n)
-            out['period_jitter_p99_us'] = float(
-                np.percentile(np.abs(periods - self.nominal_ns), 99.0)) / 1e3
+        if len(self._jitter):
+            out['period_jitter_p99_us'] = self._jitter.percentile(99.0)
+        if len(self._cost):
+            out['cycle_cost_p50_us'] = self._cost.percentile(50.0)
+            out['cycle_cost_p99_us'] = self._cost.percentile(99.0)
         for (topic, reason), count in sorted(self.rejected.items()):
             out[f'rejected {topic} {reason}'] = count
         return out

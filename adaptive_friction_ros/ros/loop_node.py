@@ -27,6 +27,7 @@ from adaptive_friction_ros.ros.diagnostics import LoopDiagnostics, OK, WARN
 from adaptive_friction_ros.ros.messages import InputRejected
 from adaptive_friction_ros.ros.parameters import NodeParameters
 from adaptive_friction_ros.ros.writers import ArrayWriter, Writer
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -53,6 +54,7 @@ class LoopNode(Node):
         self.done = False
         self.exit_code = 0
         self._stamps: dict[str, int] = {}
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._logged: dict[str, tuple[float, int]] = {}
         self.parameters = NodeParameters(self, self.section, check=self.build,
                                          on_set=self._time_source_change)
@@ -93,8 +95,13 @@ class LoopNode(Node):
             self.reconfigure(*change)
 
     def create_cycle(self, period_ns: int, callback: Callable[[], None]) -> FixedRate:
-        """Register a fixed-rate cycle (run by the runner on absolute deadlines)."""
+        """Start a fixed-rate cycle on absolute deadlines, woken by a steady-clock timer."""
         cycle = FixedRate(period_ns, callback)
+
+        def wake() -> None:
+            if not self.done:       # a node that is done runs no more cycles
+                cycle.run_pending()
+        cycle.timer = self.create_timer(period_ns / 1e9, wake, clock=self._steady)
         self.cycles.append(cycle)
         return cycle
 

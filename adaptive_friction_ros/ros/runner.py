@@ -10,30 +10,34 @@
 * the node runs until it sets ``done``: its ``on_signal`` does on Ctrl-C / SIGTERM (a flag,
   no exception inside an executor callback, which the EventsExecutor would turn into an
   abort; the recorder first drains its queues), or the node itself at the end of its work;
-  fixed-rate cycles run on their deadlines between executor waits;
+  fixed-rate cycles run on their deadlines, woken by steady-clock timers;
 * on the way out the node logs what it sent and is destroyed; the exit code is the node's
   ``exit_code`` (0 normally).
 """
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 import signal
 import sys
 import textwrap
 import threading
-import time
 from typing import Callable, Sequence
 
+from adaptive_friction_ros.core.node_params import EXECUTORS
 from adaptive_friction_ros.core.params import SECTIONS
 from adaptive_friction_ros.core.paramspec import ParameterError
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 import yaml
 
-__all__ = ['run_node', 'usage', 'check_ros_arguments', 'make_executor', 'spin']
+__all__ = ['run_node', 'run_nodes', 'usage', 'check_ros_arguments', 'make_executor',
+           'executor_kind', 'fine_timer_slack', 'spin', 'young_garbage_only']
 
 
 def usage(prog: str, doc: str, section: str) -> str:
@@ -86,33 +90,93 @@ def check_ros_arguments(ros_args: Sequence[str]) -> str | None:
     return None
 
 
-def make_executor(context=None):
-    """Return the EventsExecutor when available (``AFR_EXECUTOR=single`` opts out)."""
-    if os.environ.get('AFR_EXECUTOR', 'events') != 'single':
+def make_executor(kind: str = EXECUTORS[0], context=None):
+    """
+    Return the executor ``kind`` names (the ``executor`` parameter: events or single).
+
+    Both are driven through ``spin_until_future_complete`` with a timeout (:func:`spin`):
+    the EventsExecutor's bare ``spin()`` does not return in this rclpy.
+    """
+    if kind not in EXECUTORS:
+        raise ParameterError('executor', f'{kind!r} is not one of {", ".join(EXECUTORS)}')
+    if kind == 'events':
         try:
             from rclpy.experimental import EventsExecutor
             return EventsExecutor(context=context)
         except ImportError:  # pragma: no cover - older rclpy
-            pass
+            kind = 'single'
     return SingleThreadedExecutor(context=context)
 
 
-def spin(executor, nodes: Sequence) -> None:
-    """Spin until a node is done, running the nodes' fixed-rate cycles on their deadlines."""
-    while rclpy.ok() and not any(node.done for node in nodes):
-        now = time.monotonic_ns()
-        ran, next_ns = False, None
-        for node in nodes:
-            for cycle in node.cycles:   # a cycle may be created later (plant start)
-                if cycle.cancelled:
-                    continue
-                ran = cycle.run_due(now) or ran
-                if next_ns is None or cycle.next_ns < next_ns:
-                    next_ns = cycle.next_ns
-        if ran:
-            continue
-        wait_s = 0.1 if next_ns is None else max(next_ns - now, 0) / 1e9
-        executor.spin_once(timeout_sec=wait_s)
+def spin(executor, nodes: Sequence, *, poll_s: float = 0.1) -> None:
+    """
+    Spin until every node is done.
+
+    A node that is done runs no more cycles; the others may still be draining (the
+    recorder empties its queues after a signal).  The nodes' fixed-rate cycles are woken
+    by their steady-clock timers (:meth:`.LoopNode.create_cycle`), so the executor waits
+    on its own queue; ``poll_s`` only bounds how long a signal waits to be seen.
+    """
+    never = Future()    # the executor runs callbacks natively until poll_s has passed
+    with young_garbage_only():
+        while rclpy.ok() and not all(node.done for node in nodes):
+            executor.spin_until_future_complete(never, timeout_sec=poll_s)
+            gc.collect(1)
+
+
+@contextlib.contextmanager
+def young_garbage_only():
+    """
+    Keep Python's cyclic garbage collector off the start-up objects while the loop runs.
+
+    The collector's automatic passes scan every object the process has ever kept (rclpy,
+    numpy, the message classes): measured 0.3 ms for a young pass and 1-2 ms for a middle
+    one inside a 1 ms cycle.  The loop itself makes no reference cycles (its objects are
+    freed by reference counting; the tracked count stays flat with the collector off), so
+    the start-up objects are frozen out of collection and the automatic passes are off;
+    :func:`spin` collects the young generations (a few hundred objects) explicitly between
+    waits, so a cycle made by a rare path (a parameter change, an error) is still freed.
+    """
+    gc.collect()
+    gc.freeze()
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+        gc.unfreeze()
+
+
+def fine_timer_slack() -> bool:
+    """
+    Ask Linux for 1 ns timer slack in this thread (and the threads it starts from now).
+
+    A normal thread's timed waits may end up to 50 us late (the default slack), which adds
+    straight to every cycle's wake-up; the middleware's threads are created after this.
+    Returns whether it was granted (False off Linux).
+    """
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_TIMERSLACK, 1, 0, 0, 0) == 0
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return False
+
+
+_PR_SET_TIMERSLACK = 29
+
+
+def executor_kind(nodes: Sequence) -> str:
+    """Return the executor every node asks for (raise ParameterError if they differ)."""
+    kinds = {node.get_fully_qualified_name(): node.parameters.values['executor']
+             for node in nodes}
+    if len(set(kinds.values())) > 1:
+        raise ParameterError('executor', 'the nodes of one process ask for different '
+                             'executors (' + ', '.join(f'{n}: {k}' for n, k in kinds.items())
+                             + '); one process spins one executor')
+    return next(iter(kinds.values()), EXECUTORS[0])
 
 
 def _error(message: str) -> int:
@@ -129,6 +193,19 @@ def run_node(node_cls: Callable, args: Sequence[str] | None = None, *, prog: str
     if '-h' in own or '--help' in own:
         print(usage(prog, doc, node_cls.section))
         return 0
+    return run_nodes([node_cls], argv)
+
+
+def run_nodes(factories: Sequence[Callable], argv: Sequence[str]) -> int:
+    """
+    Run the nodes ``factories`` make, in one process on one executor; return the exit code.
+
+    ``argv`` is the process's command line (program name first); its ROS arguments apply
+    to every node (a params file keyed by node name gives each its own section).  The
+    exit code is the first non-zero ``exit_code`` of the nodes, else 0.
+    """
+    argv = list(argv)
+    _, ros_args = _split(argv[1:])
     problem = check_ros_arguments(ros_args)
     if problem:
         return _error(problem)
@@ -143,20 +220,22 @@ def run_node(node_cls: Callable, args: Sequence[str] | None = None, *, prog: str
     previous = {}
     if threading.current_thread() is threading.main_thread():
         previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    fine_timer_slack()
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: B902 - rcl's RCLError: bad ROS arguments
         return _error(f'ROS arguments {" ".join(ros_args)}: {str(exc).splitlines()[0]}')
-    node = None
     code = 0
+    executor = None
     try:
-        node = node_cls()
-        nodes.append(node)
-        executor = make_executor()
-        executor.add_node(node)
+        for factory in factories:
+            nodes.append(factory())
+        executor = make_executor(executor_kind(nodes))
+        for node in nodes:
+            executor.add_node(node)
         if not stop:
             spin(executor, nodes)
-        code = int(node.exit_code)
+        code = next((int(n.exit_code) for n in nodes if n.exit_code), 0)
     except ParameterError as exc:
         code = _error(f'invalid parameter {exc}')
     except ParameterException as exc:  # refused by a descriptor (type, range)
@@ -164,12 +243,14 @@ def run_node(node_cls: Callable, args: Sequence[str] | None = None, *, prog: str
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             for step in (node.close, node.destroy_node):
                 try:
                     step()
                 except Exception:  # noqa: B902 - shutting down anyway
                     pass
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)

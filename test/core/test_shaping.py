@@ -111,3 +111,16 @@ def test_factory_and_bad_gains():
     for k, mu in ((0.0, 1.0), (1.0, 0.0), (-1.0, 1.0), (math.nan, 1.0)):
         with pytest.raises(ValueError):
             make_shaping('power', k, mu)
+
+
+@pytest.mark.parametrize('name,k,mu', CASES)
+def test_chord_of_a_huge_slow_down_is_finite_and_exact(name, k, mu):
+    # a diverging loop (thousands of m/s) must not crash the estimator: e^(mu ds) overflows
+    g = make_shaping(name, k, mu)
+    for s0, s1 in ((800.0 / mu, 0.0), (5000.0, 0.5), (1e6, 2.0)):
+        chord = g.chord(s0, s1)
+        assert math.isfinite(chord)
+        values = [k * s ** mu if name == 'power' else _formula(name, k, mu, s)[0]
+                  for s in (s0, s1)]
+        assert chord == pytest.approx((values[1] - values[0]) / (s1 - s0), rel=1e-9)
+        assert g.chord(s1, s0) == pytest.approx(chord, rel=1e-12)

@@ -57,3 +57,11 @@ def test_out_of_range_params_file_is_refused(cli, tmp_path):
     assert out.returncode == 2, out.stdout + out.stderr
     lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and 'estimator.k' in lines[0], out.stderr
+
+
+@pytest.mark.ros
+def test_compose_with_restart_is_refused(launcher, tmp_path):
+    code, output = launcher.run('--scenario', 'fig3a', '--mode', 'realtime', '--compose',
+                                '--restart', '1', '--out', tmp_path / 'out', '--no-plots')
+    assert code == 2, output
+    assert '--restart' in output and '--compose' in output, output

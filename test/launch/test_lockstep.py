@@ -22,16 +22,20 @@ COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.parametrize('name, duration', [
-    ('fig3e', 3.0),   # single mass, exponential estimator, starts stuck
-    ('fig5', 1.0),    # two-link arm, coupled estimator, computed torque
-    ('fig6', 2.0),    # periodic adaptive law (needs /reference), kc(t)
-    ('fig8', 2.0),    # state-periodic law (memory over position), kc(x)
+@pytest.mark.parametrize('name, duration, graph', [
+    ('fig3e', 3.0, ()),   # single mass, exponential estimator, starts stuck
+    ('fig5', 1.0, ()),    # two-link arm, coupled estimator, computed torque
+    ('fig6', 2.0, ()),    # periodic adaptive law (needs /reference), kc(t)
+    ('fig8', 2.0, ()),    # state-periodic law (memory over position), kc(x)
+    # the same nodes composed in one process, on each executor
+    ('fig3e', 3.0, ('--compose',)),
+    ('fig5', 1.0, ('--compose', '--executor', 'single')),
+    ('fig8', 2.0, ('--compose',)),
 ])
-def test_lockstep_equals_simulate(launcher, tmp_path, name, duration):
+def test_lockstep_equals_simulate(launcher, tmp_path, name, duration, graph):
     out = tmp_path / 'out'
     code, output = launcher.run('--scenario', name, '--mode', 'lockstep', '--duration',
-                                duration, '--out', out, '--no-plots')
+                                duration, '--out', out, '--no-plots', *graph)
     assert code == 0, output
     assert 'lockstep speed' in output, output
     got = Trace.load(out / 'trace.npz')
@@ -47,6 +51,10 @@ def test_lockstep_equals_simulate(launcher, tmp_path, name, duration):
     assert metrics['source'] == 'launcher' and metrics['mode'] == 'lockstep'
     assert metrics['scenario'] == name and 'timing' not in metrics
     assert metrics['joints'] == want.joints
+    processes = json.loads((out / 'graph.json').read_text())['cpu_share']
+    want_processes = {'container'} if graph else {'plant', 'reference', 'estimator',
+                                                  'controller'}
+    assert set(processes) == want_processes | {'launcher'}, processes
 
 
 @pytest.mark.ros

@@ -21,10 +21,16 @@ TIMING_KEYS = ('control_rate_hz', 'period_jitter_p99_us', 'latency_p50_us', 'lat
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_realtime_fig3a(launcher, tmp_path):
+@pytest.mark.parametrize('graph', [(), ('--compose',), ('--params', 'TIMER')],
+                         ids=['processes', 'composed', 'timer-trigger'])
+def test_realtime_fig3a(launcher, tmp_path, graph):
     out = tmp_path / 'out'
+    if graph == ('--params', 'TIMER'):
+        timer = tmp_path / 'timer.yaml'
+        timer.write_text('controller:\n  ros__parameters:\n    trigger: timer\n')
+        graph = ('--params', str(timer))
     code, output = launcher.run('--scenario', 'fig3a', '--mode', 'realtime', '--duration',
-                                '4', '--out', out, '--no-plots')
+                                '4', '--out', out, '--no-plots', *graph)
     assert code == 0, output
     assert 'control rate' in output
     metrics = json.loads((out / 'metrics.json').read_text())
@@ -40,3 +46,14 @@ def test_realtime_fig3a(launcher, tmp_path):
     trace = Trace.load(out / 'trace.npz')
     assert 3.0 < trace.t[-1] < 4.01, trace.t[-1]
     assert np.all(np.diff(trace.t) > 0.0)
+    # graph.json: each process's CPU share and every node's last /diagnostics
+    graph_info = json.loads((out / 'graph.json').read_text())
+    assert graph_info['compose'] == ('--compose' in graph)
+    assert 0.0 < graph_info['graph_cpu_share'] < 8.0, graph_info
+    nodes = graph_info['diagnostics']
+    assert set(nodes) == {f'/{n}: loop' for n in ('plant', 'reference', 'estimator',
+                                                  'controller')}, nodes
+    for name, values in nodes.items():
+        cost = float(values['cycle_cost_p50_us'])
+        assert 0.0 < cost <= float(values['cycle_cost_p99_us']), (name, values)
+    print(f'\nrealtime fig3a {graph}: {timing}, cpu {graph_info["cpu_share"]}')

@@ -42,3 +42,12 @@ def test_cancel_stops_the_cycle():
     cycle, calls = _cycle()
     cycle.cancel()
     assert not cycle.run_due(50 * PERIOD) and not calls
+
+
+def test_run_pending_runs_every_due_cycle_at_one_wake_up():
+    # the rclpy timer that wakes a cycle skips the periods it missed; run_pending does not
+    cycle, calls = _cycle()
+    assert cycle.run_pending(9 * PERIOD) == 0
+    assert cycle.run_pending(12 * PERIOD + 1) == 3 and len(calls) == 3
+    assert cycle.next_ns == 13 * PERIOD
+    assert cycle.run_pending(13 * PERIOD) == 1

@@ -1,0 +1,69 @@
+"""
+:class:`WindowedHistogram`: percentiles of the last N samples at O(1) per sample.
+
+The nodes report p50/p99 figures (period jitter, latency, cycle cost) on /diagnostics at
+1 Hz.  Sorting the window for each report (``np.percentile`` over thousands of samples)
+costs about a millisecond inside the node's only thread, long enough to make the next
+cycle late; a histogram kept over the window costs one store and two counter updates per
+sample, and a report is one cumulative sum over the bins.
+"""
+
+from __future__ import annotations
+
+import array
+
+import numpy as np
+
+__all__ = ['WindowedHistogram']
+
+
+class WindowedHistogram:
+    """
+    Histogram of the last ``window`` samples, bins of ``bin_width`` from 0 to ``limit``.
+
+    A sample above ``limit`` counts in the last bin; a percentile is the upper edge of the
+    bin it falls in (resolution ``bin_width``; the last bin reports the largest sample of
+    the window that fell there, so an outlier is not hidden at ``limit``).
+    """
+
+    def __init__(self, *, window: int, bin_width: float, limit: float) -> None:
+        if window < 1 or bin_width <= 0.0 or limit <= bin_width:
+            raise ValueError('need window >= 1 and 0 < bin_width < limit')
+        self.window = int(window)
+        self.bin_width = float(bin_width)
+        self.bins = int(np.ceil(limit / bin_width)) + 1
+        self.counts = array.array('q', bytes(8 * self.bins))
+        self._ring = array.array('l', bytes(8 * self.window))   # the bin of each sample
+        self._over = array.array('d', bytes(8 * self.window))   # values of last-bin samples
+        self.samples = 0
+
+    def add(self, value: float) -> None:
+        """Add one sample (non-negative; the oldest leaves when the window is full)."""
+        b = int(value / self.bin_width)
+        if b >= self.bins - 1:
+            b = self.bins - 1
+        elif b < 0:
+            b = 0
+        slot = self.samples % self.window
+        counts = self.counts
+        if self.samples >= self.window:
+            counts[self._ring[slot]] -= 1
+        self._ring[slot] = b
+        self._over[slot] = value if b == self.bins - 1 else 0.0
+        counts[b] += 1
+        self.samples += 1
+
+    def __len__(self) -> int:
+        return min(self.samples, self.window)
+
+    def percentile(self, q: float) -> float | None:
+        """Return the q-th percentile of the window (q in 0..100); None when it is empty."""
+        n = len(self)
+        if not n:
+            return None
+        rank = max(1, int(np.ceil(q / 100.0 * n)))
+        counts = np.frombuffer(self.counts, dtype=np.int64)
+        b = int(np.searchsorted(np.cumsum(counts), rank))
+        if b == self.bins - 1:
+            return float(np.frombuffer(self._over, dtype=np.float64, count=n).max())
+        return (b + 1) * self.bin_width
