@@ -13,13 +13,15 @@ DT_NS = 1_000_000
 
 
 def synth_messages(steps: int, joints=('joint1',), *, kc=50.0, clock=True,
-                   start_ns: int = 0, state_order=None):
+                   start_ns: int = 0, state_order=None, ref_order=None):
     """
     Yield (topic, cdr bytes, log_time_ns, values) of a synthetic lockstep run.
 
     Per step k: /clock, /joint_states (stamp k*dt), /reference (same stamp),
     /plant/friction_truth, /friction_estimate, /effort_commands -- the lockstep order.
     ``values`` is the dict of what was encoded, for checking the read-back trace.
+    ``state_order`` / ``ref_order`` permute the joints in /joint_states / /reference (every
+    joint's values differ, so a reader that ignores the names reads the wrong joint).
     """
     ts = typestore()
     Time = ts.types['builtin_interfaces/msg/Time']
@@ -45,7 +47,7 @@ def synth_messages(steps: int, joints=('joint1',), *, kc=50.0, clock=True,
         stamp = Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9)
         x = [math.sin(t + j) for j in range(n)]
         v = [math.cos(t + j) for j in range(n)]
-        xd = [1.0 if (t % 2.0) < 1.0 else -1.0 for _ in range(n)]
+        xd = [(1.0 + j) * (1.0 if (t % 2.0) < 1.0 else -1.0) for j in range(n)]
         khat = [kc * (1 - math.exp(-t)) + j for j in range(n)]
         u = [10.0 * (xd[j] - x[j]) + j for j in range(n)]
         values = {'t': t, 'x': x, 'v': v, 'xd': xd, 'khat': khat, 'kc': [kc] * n, 'u': u}
@@ -59,8 +61,11 @@ def synth_messages(steps: int, joints=('joint1',), *, kc=50.0, clock=True,
                         position=np.asarray([x[i] for i in order]),
                         velocity=np.asarray([v[i] for i in order]), effort=np.zeros(n))
         yield '/joint_states', ts.serialize_cdr(js, 'sensor_msgs/msg/JointState'), log, values
-        ref = JT(header=Header(stamp=stamp, frame_id=''), joint_names=list(joints),
-                 points=[JTP(positions=np.asarray(xd), velocities=np.zeros(n),
+        r_order = list(ref_order) if ref_order is not None else list(range(n))
+        ref = JT(header=Header(stamp=stamp, frame_id=''),
+                 joint_names=[joints[i] for i in r_order],
+                 points=[JTP(positions=np.asarray([xd[i] for i in r_order]),
+                             velocities=np.zeros(n),
                              accelerations=np.zeros(n), effort=np.zeros(0),
                              time_from_start=Duration(sec=0, nanosec=0))])
         yield '/reference', ts.serialize_cdr(ref, 'trajectory_msgs/msg/JointTrajectory'), \
@@ -76,7 +81,7 @@ def synth_messages(steps: int, joints=('joint1',), *, kc=50.0, clock=True,
 
 
 def write_synth_bag(path: Path, steps: int, *, joints=('joint1',), topics=None,
-                    custom=None, clock=True, close=True, state_order=None,
+                    custom=None, clock=True, close=True, state_order=None, ref_order=None,
                     **kw) -> tuple[BagWriter, list]:
     """Write a synthetic run to a new bag; return (writer, per-step values)."""
     topics = set(topics or DEFAULT_TOPICS)
@@ -85,7 +90,8 @@ def write_synth_bag(path: Path, steps: int, *, joints=('joint1',), topics=None,
     writer = BagWriter(path, custom_data=custom, **kw).open()
     rows = []
     for topic, data, log, values in synth_messages(steps, joints, clock=clock,
-                                                   state_order=state_order):
+                                                   state_order=state_order,
+                                                   ref_order=ref_order):
         if topic not in topics:
             continue
         if not writer.has_topic(topic):

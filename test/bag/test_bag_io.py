@@ -84,11 +84,16 @@ def test_round_trip_trace_values(synth_bag):
     np.testing.assert_array_equal(trace.t, np.arange(250) * 1_000_000 / 1e9)
 
 
-def test_joints_matched_by_name(synth_bag):
-    bag, rows = synth_bag(50, joints=('a', 'b', 'c'), state_order=(2, 0, 1))
+@pytest.mark.parametrize('state_order, ref_order', [((2, 0, 1), None), (None, (1, 2, 0)),
+                                                    ((2, 0, 1), (2, 1, 0))])
+def test_joints_matched_by_name(synth_bag, state_order, ref_order):
+    bag, rows = synth_bag(50, joints=('a', 'b', 'c'), state_order=state_order,
+                          ref_order=ref_order)
     trace, _ = read_trace(bag)
-    np.testing.assert_array_equal(trace.x, np.array([r['x'] for r in rows]))
-    np.testing.assert_array_equal(trace.v, np.array([r['v'] for r in rows]))
+    assert trace.joints == ['a', 'b', 'c']
+    for field in ('x', 'v', 'xd'):
+        np.testing.assert_array_equal(getattr(trace, field),
+                                      np.array([r[field] for r in rows]), err_msg=field)
 
 
 def test_independent_mcap_reader_decodes_everything(synth_bag):

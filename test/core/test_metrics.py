@@ -111,3 +111,52 @@ def test_non_finite_values_become_null():
     m = compute_metrics(tr, source='offline', mode='offline')
     assert m['khat_final'] == [None]
     assert rms(np.array([])) != rms(np.array([]))  # nan for an empty window
+
+
+def _sum_squares(a: int, b: int) -> int:
+    """Return a^2 + (a+1)^2 + ... + b^2 by the closed form n (n + 1) (2n + 1) / 6."""
+    def upto(n: int) -> int:
+        return n * (n + 1) * (2 * n + 1) // 6
+    return upto(b) - upto(a - 1)
+
+
+def test_error_metrics_on_a_ramp_with_an_early_spike_worked_by_hand():
+    # e(t_k) = t_k = k dt on 4 s at 1 ms (sine reference, period 2 s), except one sample
+    # of -100 at t = 0.5 s: inside the run and its first half, outside its last period
+    dt, n_rows = 0.001, 4000
+    k = np.arange(n_rows)
+    t = k * dt
+    e = t.copy()
+    e[500] = -100.0
+    one = np.ones((n_rows, 1))
+    u = np.where(k % 2 == 0, 3.0, -1.0)[:, None]       # |u| is not constant
+    trace = _trace(t, x=e[:, None], xd=0 * one, khat=50 * one, kc=50 * one, u=u,
+                   shape='sine', period=2.0)
+    m = compute_metrics(trace, source='offline', mode='offline')
+    whole = (_sum_squares(0, n_rows - 1) * dt ** 2 - 0.5 ** 2 + 100.0 ** 2) / n_rows
+    assert m['rms_error'][0] == pytest.approx(math.sqrt(whole), rel=1e-12)
+    # the second half is [2, 4) s: rows 2000 .. 3999, the spike is not in it
+    second = _sum_squares(2000, 3999) * dt ** 2 / 2000
+    assert m['rms_error_second_half'][0] == pytest.approx(math.sqrt(second), rel=1e-12)
+    # the last period is [2, 4) s too: its largest |e| is the last sample, not the spike
+    assert m['max_abs_error_last_period'][0] == pytest.approx(3.999, rel=1e-12)
+    # RMS of +3 / -1 alternating is sqrt(5), not the mean |u| of 2
+    assert m['effort_rms'][0] == pytest.approx(math.sqrt(5.0), rel=1e-12)
+    assert m['steady_state_error'] == [None]           # not a square wave
+    assert m['duration_s'] == pytest.approx(4.0)
+
+
+def test_last_period_follows_the_reference_period():
+    # with a 1 s period the last period is [3, 4) s: its max |e| is 3.999 still, and a
+    # spike at 3.2 s (inside it) is found; at 2.5 s (outside it) it is not
+    dt, n_rows = 0.001, 4000
+    t = np.arange(n_rows) * dt
+    one = np.ones((n_rows, 1))
+    for where, want in ((3200, 42.0), (2500, 3.999)):
+        e = 0.001 * t
+        e[-1] = 3.999
+        e[where] = 42.0
+        trace = _trace(t, x=e[:, None], xd=0 * one, khat=one, kc=one, shape='sine',
+                       period=1.0)
+        got = compute_metrics(trace, source='offline', mode='offline')
+        assert got['max_abs_error_last_period'][0] == pytest.approx(want), where

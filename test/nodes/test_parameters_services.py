@@ -63,9 +63,10 @@ def graph(ros_context, process_guard, node_env, install_prefix):
     procs = {
         'estimator': [executable('estimator'), '--ros-args', '--params-file', scenario,
                       '-p', 'reset_ramp:=0.0'],   # the reset is compared with the core's
+        # the test sends its inputs once, so the controller commands on its own cycle
         'controller': [executable('controller'), '--ros-args', '--params-file', scenario,
                        '-r', 'friction_estimate:=/test/khat',
-                       '-p', 'state_timeout:=0.0'],   # the test sends its inputs once
+                       '-p', 'state_timeout:=0.0', '-p', 'trigger:=timer'],
         'plant': [executable('plant'), '--ros-args', '--params-file', scenario,
                   '-r', '__ns:=/diag'],
         'reference': [executable('reference'), '--ros-args', '--params-file', scenario,

@@ -168,11 +168,15 @@ def test_controller_law_switches(ros_context, process_guard, node_env):
         probe.publish_reference(5 * DT_NS, *ref)
         probe.publish_array(probe.khat_pub, [12.0])
         values = validate_section('controller', {})
-        for law in ('feedback_linearization', 'sliding_surface', 'computed_torque',
-                    'feedback_linearization'):
+        for step, law in enumerate(('feedback_linearization', 'sliding_surface',
+                                    'computed_torque', 'feedback_linearization')):
             if law != values['law']:
                 result = probe.set_param('/controller', string_value('law', law))
                 assert result.successful, result.reason
+                # the next state (and its estimate) is commanded with the new law
+                probe.publish_reference((6 + step) * DT_NS, *ref)
+                probe.publish_state((6 + step) * DT_NS, x, v, [0.0])
+                probe.publish_array(probe.khat_pub, [12.0])
             values = validate_section('controller', {**values, 'law': law})
             want = make_controller(values).compute(x=x, v=v, ref=ref, khat=[12.0])[0]
 

@@ -172,7 +172,9 @@ def test_controller_killed_plant_applies_zero(run):
 def test_compensation_switch_and_reset_ramp(run):
     """Constant inputs from the probe, so every change of the command is the switch's."""
     from std_srvs.srv import SetBool, Trigger
-    run.start('controller', '-p', 'state_timeout:=0.0', '-r', 'friction_estimate:=/test/khat')
+    # inputs sent once and held: the controller commands on its own cycle (trigger timer)
+    run.start('controller', '-p', 'state_timeout:=0.0', '-p', 'trigger:=timer',
+              '-r', 'friction_estimate:=/test/khat')
     from std_msgs.msg import Float64MultiArray
     probe = run.probe
     khat_pub = probe.node.create_publisher(Float64MultiArray, '/test/khat', 10)
