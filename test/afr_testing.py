@@ -426,3 +426,22 @@ def first_existing(paths: Iterable[Path]) -> Path | None:
         if Path(path).exists():
             return Path(path)
     return None
+
+
+def run_to_end(guard, env: dict, cmd, *, cwd=None, timeout_s: float = 60.0) -> tuple[int, str]:
+    """Run ``cmd`` under the process guard to its end; return (exit code, output)."""
+    import pytest
+    proc = guard.popen([str(c) for c in cmd], env=env, cwd=cwd)
+    try:
+        code = proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f'{cmd} kept running:\n{guard.output(proc)}')
+    return code, guard.output(proc)
+
+
+def one_error_line(output: str) -> str:
+    """Return the one ``error: ...`` line of ``output`` (assert there is exactly one)."""
+    errors = [ln for ln in output.splitlines() if ln.startswith('error: ')]
+    assert len(errors) == 1, output
+    assert 'Traceback' not in output, output
+    return errors[0]

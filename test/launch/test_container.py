@@ -12,34 +12,18 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
 
 from afr_graph import GraphProbe
-from afr_testing import executable, node_names, REPO_ROOT, tagged_pids
+from afr_testing import (executable, node_names, one_error_line, REPO_ROOT, run_to_end,
+                         tagged_pids)
 import pytest
 
 LOOP_NODES = ('plant', 'reference', 'estimator', 'controller')
 
 
-def _run(guard, env, cmd, *, timeout_s: float = 60.0) -> tuple[int, str]:
-    proc = guard.popen([str(c) for c in cmd], env=env)
-    try:
-        code = proc.wait(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f'{cmd} kept running:\n{guard.output(proc)}')
-    return code, guard.output(proc)
-
-
-def _one_error(output: str) -> str:
-    errors = [ln for ln in output.splitlines() if ln.startswith('error: ')]
-    assert len(errors) == 1, output
-    assert 'Traceback' not in output, output
-    return errors[0]
-
-
 @pytest.mark.ros
 def test_help_lists_the_nodes_and_starts_nothing(process_guard, node_env):
-    code, output = _run(process_guard, node_env, [executable('container'), '--help'])
+    code, output = run_to_end(process_guard, node_env, [executable('container'), '--help'])
     assert code == 0, output
     assert output.startswith('usage: container'), output
     for name in LOOP_NODES + ('recorder',):
@@ -56,9 +40,9 @@ def test_help_lists_the_nodes_and_starts_nothing(process_guard, node_env):
     (['--frobnicate'], ['unknown argument', '--frobnicate']),
 ])
 def test_bad_arguments_stop_with_one_line(process_guard, node_env, args, words):
-    code, output = _run(process_guard, node_env, [executable('container'), *args])
+    code, output = run_to_end(process_guard, node_env, [executable('container'), *args])
     assert code == 2, output
-    error = _one_error(output)
+    error = one_error_line(output)
     for word in words:
         assert word in error, error
 
@@ -67,10 +51,10 @@ def test_bad_arguments_stop_with_one_line(process_guard, node_env, args, words):
 def test_nodes_with_different_executors_are_refused(process_guard, node_env, tmp_path):
     params = tmp_path / 'executors.yaml'
     params.write_text('/**/controller:\n  ros__parameters:\n    executor: single\n')
-    code, output = _run(process_guard, node_env, [
+    code, output = run_to_end(process_guard, node_env, [
         executable('container'), '--scenario', 'fig3a', '--ros-args', '--params-file', params])
     assert code == 2, output
-    error = _one_error(output)
+    error = one_error_line(output)
     assert 'executor' in error and '/controller: single' in error and 'events' in error, error
 
 

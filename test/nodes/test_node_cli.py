@@ -8,29 +8,12 @@ node with one line and exit code 2; scenario files apply inside a namespace.
 
 from __future__ import annotations
 
-import subprocess
 
 from afr_graph import bool_value, GraphProbe
-from afr_testing import executable, node_names, REPO_ROOT
+from afr_testing import executable, node_names, one_error_line, REPO_ROOT, run_to_end
 import pytest
 
 NODES = ('plant', 'reference', 'estimator', 'controller', 'recorder')
-
-
-def _run(guard, env, cmd, *, cwd=None, timeout_s: float = 60.0) -> tuple[int, str]:
-    proc = guard.popen([str(c) for c in cmd], env=env, cwd=cwd)
-    try:
-        code = proc.wait(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        pytest.fail(f'{cmd} kept running:\n{guard.output(proc)}')
-    return code, guard.output(proc)
-
-
-def _one_error(output: str) -> str:
-    errors = [ln for ln in output.splitlines() if ln.startswith('error: ')]
-    assert len(errors) == 1, output
-    assert 'Traceback' not in output, output
-    return errors[0]
 
 
 @pytest.mark.ros
@@ -38,7 +21,7 @@ def _one_error(output: str) -> str:
 def test_help_prints_usage_and_starts_nothing(process_guard, node_env, tmp_path, node):
     cwd = tmp_path / 'cwd'
     cwd.mkdir()
-    code, output = _run(process_guard, node_env, [executable(node), '--help'], cwd=cwd)
+    code, output = run_to_end(process_guard, node_env, [executable(node), '--help'], cwd=cwd)
     assert code == 0, output
     assert output.startswith(f'usage: {node}'), output
     assert '--ros-args' in output and 'parameters' in output
@@ -51,10 +34,10 @@ def test_help_prints_usage_and_starts_nothing(process_guard, node_env, tmp_path,
 @pytest.mark.ros
 @pytest.mark.parametrize('node', ('estimator', 'plant', 'recorder'))
 def test_unknown_parameter_on_the_command_line(process_guard, node_env, tmp_path, node):
-    code, output = _run(process_guard, node_env,
-                        [executable(node), '--ros-args', '-p', 'bad_param:=1'], cwd=tmp_path)
+    code, output = run_to_end(process_guard, node_env,
+                              [executable(node), '--ros-args', '-p', 'bad_param:=1'], cwd=tmp_path)
     assert code == 2, output
-    error = _one_error(output)
+    error = one_error_line(output)
     assert 'bad_param' in error and 'unknown parameter' in error, error
 
 
@@ -62,10 +45,10 @@ def test_unknown_parameter_on_the_command_line(process_guard, node_env, tmp_path
 def test_unknown_parameter_in_a_params_file(process_guard, node_env, tmp_path):
     params = tmp_path / 'typo.yaml'
     params.write_text('/**/estimator:\n  ros__parameters:\n    kk: [135.0]\n')
-    code, output = _run(process_guard, node_env,
-                        [executable('estimator'), '--ros-args', '--params-file', params])
+    code, output = run_to_end(process_guard, node_env,
+                              [executable('estimator'), '--ros-args', '--params-file', params])
     assert code == 2, output
-    error = _one_error(output)
+    error = one_error_line(output)
     assert 'kk' in error and 'unknown parameter' in error, error
 
 
@@ -79,10 +62,10 @@ def test_bad_params_file(process_guard, node_env, tmp_path, content, words):
     params = tmp_path / 'params.yaml'
     if content is not None:
         params.write_text(content)
-    code, output = _run(process_guard, node_env,
-                        [executable('plant'), '--ros-args', '--params-file', params])
+    code, output = run_to_end(process_guard, node_env,
+                              [executable('plant'), '--ros-args', '--params-file', params])
     assert code == 2, output
-    error = _one_error(output)
+    error = one_error_line(output)
     assert str(params) in error, error
     for word in words:
         assert word in error, error
@@ -90,10 +73,10 @@ def test_bad_params_file(process_guard, node_env, tmp_path, content, words):
 
 @pytest.mark.ros
 def test_use_sim_time_in_realtime_is_refused(process_guard, node_env):
-    code, output = _run(process_guard, node_env, [executable('controller'), '--ros-args',
-                                                  '-p', 'use_sim_time:=true'])
+    code, output = run_to_end(process_guard, node_env, [executable('controller'), '--ros-args',
+                                                        '-p', 'use_sim_time:=true'])
     assert code == 2, output
-    error = _one_error(output)
+    error = one_error_line(output)
     assert 'use_sim_time' in error and 'lockstep' in error, error
 
 
