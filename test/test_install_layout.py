@@ -88,8 +88,6 @@ def test_ament_index_finds_the_package(copied_prefix, domain_id):
 
 
 def test_simulate_help(copied_prefix, domain_id):
-    if not (REPO_ROOT / 'adaptive_friction_ros' / 'cli' / 'simulate.py').exists():
-        pytest.skip('adaptive_friction_ros/cli/simulate.py not written yet')
     exe = copied_prefix / 'lib' / PACKAGE / 'simulate'
     out = subprocess.run([str(exe), '--help'], env=ros_env(domain_id, prefix=copied_prefix),
                          capture_output=True, text=True, timeout=120)
@@ -100,8 +98,6 @@ def test_simulate_help(copied_prefix, domain_id):
 @pytest.mark.ros
 def test_installed_reference_node_on_graph(copied_prefix, domain_id, process_guard,
                                            ros_context):
-    if not (REPO_ROOT / 'adaptive_friction_ros' / 'nodes' / 'reference.py').exists():
-        pytest.skip('adaptive_friction_ros/nodes/reference.py not written yet')
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState

@@ -17,7 +17,9 @@ CHECKED = ['adaptive_friction_ros', 'sim_plant', 'test', 'bench', 'setup.py']
 
 
 def _paths() -> list[str]:
-    return [str(REPO_ROOT / p) for p in CHECKED if (REPO_ROOT / p).exists()]
+    missing = [p for p in CHECKED if not (REPO_ROOT / p).exists()]
+    assert not missing, f'checked paths missing: {missing}'   # a rename must not hide code
+    return [str(REPO_ROOT / p) for p in CHECKED]
 
 
 @pytest.mark.linter

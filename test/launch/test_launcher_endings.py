@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 
 from afr_testing import node_pids, tagged_pids, wait_for
 import pytest
@@ -56,7 +58,13 @@ def test_normal_end_leaves_nothing(launcher, tmp_path):
 @pytest.mark.slow
 def test_sigint_mid_run_stops_every_node(launcher, tmp_path):
     proc, children = _start_realtime(launcher, tmp_path, '--rt-priority', '5')
-    if 'SCHED_FIFO priority 5 refused' not in launcher.guard.output(proc):
+    refused = 'SCHED_FIFO priority 5 refused' in launcher.guard.output(proc)
+    # whether this machine grants SCHED_FIFO is asked independently of the launcher
+    allowed = subprocess.run([sys.executable, '-c', 'import os; os.sched_setscheduler(0, '
+                              'os.SCHED_FIFO, os.sched_param(1))'], capture_output=True,
+                             timeout=60).returncode == 0
+    assert refused != allowed, (refused, allowed, launcher.guard.output(proc)[-2000:])
+    if allowed:
         for name, pid in children.items():
             assert os.sched_getscheduler(pid) == os.SCHED_FIFO, name
             assert os.sched_getparam(pid).sched_priority == 5, name

@@ -161,26 +161,31 @@ def test_controller_law_switches(ros_context, process_guard, node_env):
     probe = GraphProbe(ros_context, khat_topic='/test/khat')
     try:
         probe.wait(lambda: probe.state_pub.get_subscription_count() >= 1
+                   and probe.ref_pub.get_subscription_count() >= 1
                    and probe.khat_pub.get_subscription_count() >= 1, 60.0,
                    'controller did not come up:\n' + process_guard.output(proc))
         x, v, _, ref = _sample(20)
-        probe.publish_state(5 * DT_NS, x, v, [0.0])
-        probe.publish_reference(5 * DT_NS, *ref)
-        probe.publish_array(probe.khat_pub, [12.0])
+        stamp = [5 * DT_NS]
+
+        def next_step() -> None:
+            # one step's inputs in the loop's order: reference and state, then the estimate
+            # of that state, which is when the controller commands it (trigger: state)
+            stamp[0] += DT_NS
+            probe.publish_reference(stamp[0], *ref)
+            probe.publish_state(stamp[0], x, v, [0.0])
+            probe.spin(0.005)
+            probe.publish_array(probe.khat_pub, [12.0])
         values = validate_section('controller', {})
-        for step, law in enumerate(('feedback_linearization', 'sliding_surface',
-                                    'computed_torque', 'feedback_linearization')):
+        for law in ('feedback_linearization', 'sliding_surface', 'computed_torque',
+                    'feedback_linearization'):
             if law != values['law']:
                 result = probe.set_param('/controller', string_value('law', law))
                 assert result.successful, result.reason
-                # the next state (and its estimate) is commanded with the new law
-                probe.publish_reference((6 + step) * DT_NS, *ref)
-                probe.publish_state((6 + step) * DT_NS, x, v, [0.0])
-                probe.publish_array(probe.khat_pub, [12.0])
             values = validate_section('controller', {**values, 'law': law})
             want = make_controller(values).compute(x=x, v=v, ref=ref, khat=[12.0])[0]
 
             def is_want(want=want) -> bool:
+                next_step()     # a step lost while the graph matches is sent again
                 return bool(probe.commands) and probe.commands[-1][0] == want
             probe.wait(is_want, what=f'{law}: commands {probe.commands[-2:]}, want {want}')
             assert proc.poll() is None
