@@ -118,10 +118,18 @@ def spin(executor, nodes: Sequence, *, poll_s: float = 0.1) -> None:
     on its own queue; ``poll_s`` only bounds how long a signal waits to be seen.
     """
     never = Future()    # the executor runs callbacks natively until poll_s has passed
+    polls = 0
     with young_garbage_only():
         while rclpy.ok() and not all(node.done for node in nodes):
             executor.spin_until_future_complete(never, timeout_sec=poll_s)
-            gc.collect(1)
+            polls += 1
+            # young generations every poll; now and then the objects kept since start-up
+            # too (the frozen start-up objects are never scanned)
+            gc.collect(2 if polls % _FULL_COLLECTION_POLLS == 0 else 1)
+
+
+#: spin() collects every generation once per this many polls (about 10 s).
+_FULL_COLLECTION_POLLS = 100
 
 
 @contextlib.contextmanager
@@ -135,7 +143,8 @@ def young_garbage_only():
     freed by reference counting; the tracked count stays flat with the collector off), so
     the start-up objects are frozen out of collection and the automatic passes are off;
     :func:`spin` collects the young generations (a few hundred objects) explicitly between
-    waits, so a cycle made by a rare path (a parameter change, an error) is still freed.
+    waits, and every generation but the frozen one every ~10 s, so a cycle made by a rare
+    path (a parameter change, an error, a library's cache) is still freed.
     """
     gc.collect()
     gc.freeze()
