@@ -1,5 +1,8 @@
 # Settings for realtime runs and for hardware, layered over a scenario:
 #   launcher --scenario fig3e --mode realtime --params config/realtime.yaml
+#   launcher --scenario fig6 --mode realtime --compose --params config/realtime.yaml
+# (the periodic laws learn in realtime composed: --compose halves the command's latency;
+# on a loaded machine add --rt-priority 20; see bench/README.md).
 # The watchdog and ramp values are the defaults, written out as the one place to tune a
 # real set-up (see the README, "Safety"); on a real-time system the watchdogs can be a few
 # periods.  The two memory settings are not the defaults: a realtime loop applies each
