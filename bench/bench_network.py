@@ -35,8 +35,9 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / 'test'))
 sys.path.insert(0, str(REPO / 'bench'))
 
-from afr_testing import DomainAllocator, ros_env  # noqa: E402
-from bench_realtime import realtime_figures, run_launcher  # noqa: E402
+from adaptive_friction_ros.launch.children import cpu_seconds  # noqa: E402
+from bench_realtime import (bench_ros_env, install_prefix, realtime_figures,  # noqa: E402
+                            run_launcher)
 
 HOST_A, HOST_B = 'afr-bench-a', 'afr-bench-b'
 ADDR_A, ADDR_B = '10.213.0.1/24', '10.213.0.2/24'
@@ -66,16 +67,17 @@ def remove_hosts() -> None:
         subprocess.run(['ip', 'netns', 'del', ns], capture_output=True)
 
 
-def _in(ns: str | None, cmd: list[str]) -> list[str]:
-    return ['ip', 'netns', 'exec', ns, *cmd] if ns else cmd
+def _in(ns: str | None) -> list[str]:
+    """Return the command prefix that runs a command on host ``ns`` (None: here)."""
+    return ['ip', 'netns', 'exec', ns] if ns else []
 
 
-def split_run(env: dict, out: Path, duration: float, hosts: tuple[str | None, str | None],
-              prefix: Path) -> dict:
+def split_run(env: dict, out: Path, duration: float,
+              hosts: tuple[str | None, str | None]) -> dict:
     """Run the split loop once (B's container, then A's launcher); return its figures."""
-    exe = prefix / 'lib' / 'adaptive_friction_ros'
-    b_cmd = _in(hosts[1], [str(exe / 'container'), '--scenario', 'fig3a', '--nodes',
-                           'estimator,controller'])
+    exe = install_prefix() / 'lib' / 'adaptive_friction_ros'
+    b_cmd = [*_in(hosts[1]), str(exe / 'container'), '--scenario', 'fig3a', '--nodes',
+             'estimator,controller']
     b_log = open(out.with_suffix('.b.log'), 'wb')
     b = subprocess.Popen(b_cmd, env=env, stdout=b_log, stderr=subprocess.STDOUT,
                          start_new_session=True)
@@ -83,11 +85,8 @@ def split_run(env: dict, out: Path, duration: float, hosts: tuple[str | None, st
     try:
         args = ['--scenario', 'fig3a', '--mode', 'realtime', '--duration', str(duration),
                 '--compose', '--external', 'estimator,controller']
-        if hosts[0]:
-            metrics, graph, _ = _run_in(hosts[0], env, out, args, exe)
-        else:
-            metrics, graph, _ = run_launcher(env, out, *args)
-        b_cpu = _cpu(b.pid)
+        metrics, graph, _ = run_launcher(env, out, *args, wrap=_in(hosts[0]))
+        b_cpu = cpu_seconds(b.pid)
         figures = realtime_figures(metrics, graph)
         # host B's container over its whole life (its start-up included)
         figures['cpu_share']['host_b_container'] = (
@@ -103,25 +102,6 @@ def split_run(env: dict, out: Path, duration: float, hosts: tuple[str | None, st
         b_log.close()
 
 
-def _run_in(ns: str, env: dict, out: Path, args: list[str], exe: Path):
-    proc = subprocess.run(_in(ns, [str(exe / 'launcher'), *args, '--out', str(out),
-                                   '--no-plots']),
-                          env=env, capture_output=True, text=True, timeout=600)
-    if proc.returncode != 0:
-        raise RuntimeError(f'launcher in {ns} failed ({proc.returncode}):\n{proc.stdout}\n'
-                           f'{proc.stderr}')
-    return (json.loads((out / 'metrics.json').read_text()),
-            json.loads((out / 'graph.json').read_text()), proc.stdout)
-
-
-def _cpu(pid: int) -> float | None:
-    try:
-        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the split loop on the loopback and across the veth; print the JSON object."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -130,29 +110,21 @@ def main(argv: list[str] | None = None) -> int:
     if os.geteuid() != 0 or shutil.which('ip') is None:
         print(json.dumps({'skipped': 'needs root and iproute2 (ip netns) for the veth pair'}))
         return 0
-    prefix = Path(os.environ.get('AFR_INSTALL_PREFIX',
-                                 REPO / 'install' / 'adaptive_friction_ros'))
-    allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
-    domain = allocator.acquire()
     result: dict = {'load_average_1min': os.getloadavg()[0], 'duration_s': opts.duration,
                     'transport': 'UDPv4', 'discovery': 'SUBNET'}
-    try:
-        env = ros_env(domain, prefix=prefix)
+    with bench_ros_env() as env, tempfile.TemporaryDirectory() as tmp:
         env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET', FASTDDS_BUILTIN_TRANSPORTS='UDPv4')
-        with tempfile.TemporaryDirectory() as tmp:
-            sys.stderr.write('-- loopback_split\n')
-            result['loopback_split'] = split_run(env, Path(tmp) / 'loopback', opts.duration,
-                                                 (None, None), prefix)
-            make_hosts()
-            try:
-                time.sleep(0.5)
-                sys.stderr.write('-- veth_split\n')
-                result['veth_split'] = split_run(env, Path(tmp) / 'veth', opts.duration,
-                                                 (HOST_A, HOST_B), prefix)
-            finally:
-                remove_hosts()
-    finally:
-        allocator.release(domain)
+        sys.stderr.write('-- loopback_split\n')
+        result['loopback_split'] = split_run(env, Path(tmp) / 'loopback', opts.duration,
+                                             (None, None))
+        make_hosts()
+        try:
+            time.sleep(0.5)
+            sys.stderr.write('-- veth_split\n')
+            result['veth_split'] = split_run(env, Path(tmp) / 'veth', opts.duration,
+                                             (HOST_A, HOST_B))
+        finally:
+            remove_hosts()
     print(json.dumps(result))
     return 0
 

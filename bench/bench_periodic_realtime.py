@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import os
 from pathlib import Path
 import sys
@@ -26,14 +25,8 @@ sys.path.insert(0, str(REPO / 'test'))
 sys.path.insert(0, str(REPO / 'bench'))
 
 from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
-from afr_testing import DomainAllocator, ros_env  # noqa: E402
-from bench_realtime import run_launcher  # noqa: E402
+from bench_realtime import bench_ros_env, busy_processes, run_launcher  # noqa: E402
 import numpy as np  # noqa: E402
-
-
-def _busy() -> None:  # a process that keeps one core busy
-    while True:
-        pass
 
 
 def figures(out: Path, period: float) -> dict:
@@ -64,41 +57,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--rt-priority', type=int, default=0, metavar='N',
                         help='SCHED_FIFO priority of the nodes (launcher --rt-priority)')
     opts = parser.parse_args(argv)
-    allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
-    domain = allocator.acquire()
     result: dict = {'load_average_1min': os.getloadavg()[0], 'params': opts.params,
                     'compose': opts.compose, 'rt_priority': opts.rt_priority}
-    try:
-        env = ros_env(domain, prefix=Path(os.environ.get(
-            'AFR_INSTALL_PREFIX', REPO / 'install' / 'adaptive_friction_ros')))
-        with tempfile.TemporaryDirectory() as tmp:
-            for name in opts.scenarios.split(','):
-                # the last period of the reference (the motion the memory is learnt over)
-                period = float(load_scenario(name).params['reference']['period'][0])
-                args = ('--scenario', name, '--mode', 'realtime', '--duration',
-                        str(opts.duration), *[a for f in opts.params for a in ('--params', f)],
-                        *(['--compose'] if opts.compose else []),
-                        *(['--rt-priority', str(opts.rt_priority)] if opts.rt_priority else []))
-                runs = []
-                for i in range(opts.runs + (1 if opts.load else 0)):
-                    loaded = i == opts.runs
-                    busy = [multiprocessing.Process(target=_busy, daemon=True)
-                            for _ in range(opts.load if loaded else 0)]
-                    for p in busy:
-                        p.start()
-                    try:
-                        out = Path(tmp) / f'{name}{i}'
-                        run_launcher(env, out, *args)
-                        runs.append({'busy_processes': len(busy), **figures(out, period)})
-                    finally:
-                        for p in busy:
-                            p.terminate()
-                            p.join()
-                    print(f'{name} run {i + 1}: {runs[-1]["rms_error_15_30"]:.3g}',
-                          file=sys.stderr, flush=True)
-                result[name] = runs
-    finally:
-        allocator.release(domain)
+    with bench_ros_env() as env, tempfile.TemporaryDirectory() as tmp:
+        for name in opts.scenarios.split(','):
+            # the last period of the reference (the motion the memory is learnt over)
+            period = float(load_scenario(name).params['reference']['period'][0])
+            args = ('--scenario', name, '--mode', 'realtime', '--duration',
+                    str(opts.duration), *[a for f in opts.params for a in ('--params', f)],
+                    *(['--compose'] if opts.compose else []),
+                    *(['--rt-priority', str(opts.rt_priority)] if opts.rt_priority else []))
+            runs = []
+            for i in range(opts.runs + (1 if opts.load else 0)):
+                busy = opts.load if i == opts.runs else 0
+                out = Path(tmp) / f'{name}{i}'
+                with busy_processes(busy):
+                    run_launcher(env, out, *args)
+                runs.append({'busy_processes': busy, **figures(out, period)})
+                print(f'{name} run {i + 1}: {runs[-1]["rms_error_15_30"]:.3g}',
+                      file=sys.stderr, flush=True)
+            result[name] = runs
     print(json.dumps(result))
     return 0
 

@@ -37,6 +37,7 @@ import re
 import subprocess
 import sys
 import tempfile
+from typing import Sequence
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / 'test'))
@@ -56,16 +57,33 @@ ENTRIES = {
 LOCKSTEP = {'processes': (), 'composed': ('--compose',)}
 
 
-def _prefix() -> Path:
+def install_prefix() -> Path:
+    """Return the package prefix: ``$AFR_INSTALL_PREFIX``, else the repository's install."""
     env = os.environ.get('AFR_INSTALL_PREFIX')
     return Path(env) if env else REPO / 'install' / 'adaptive_friction_ros'
 
 
-def run_launcher(env: dict, out: Path, *args: str) -> tuple[dict, dict, str]:
-    """Run ``launcher ARGS --out OUT --no-plots``; return (metrics, graph.json, stdout)."""
-    exe = _prefix() / 'lib' / 'adaptive_friction_ros' / 'launcher'
-    proc = subprocess.run([str(exe), *args, '--out', str(out), '--no-plots'], env=env,
-                          capture_output=True, text=True, timeout=600)
+@contextlib.contextmanager
+def bench_ros_env():
+    """Yield the environment of a free ROS domain id (locked while the block runs)."""
+    allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
+    domain = allocator.acquire()
+    try:
+        yield ros_env(domain, prefix=install_prefix())
+    finally:
+        allocator.release(domain)
+
+
+def run_launcher(env: dict, out: Path, *args: str,
+                 wrap: Sequence[str] = ()) -> tuple[dict, dict, str]:
+    """
+    Run ``launcher ARGS --out OUT --no-plots``; return (metrics, graph.json, stdout).
+
+    ``wrap`` is put before the command (``ip netns exec NS`` runs it in a namespace).
+    """
+    exe = install_prefix() / 'lib' / 'adaptive_friction_ros' / 'launcher'
+    proc = subprocess.run([*wrap, str(exe), *args, '--out', str(out), '--no-plots'],
+                          env=env, capture_output=True, text=True, timeout=600)
     if proc.returncode != 0:
         raise RuntimeError(f'launcher {" ".join(args)} failed ({proc.returncode}):\n'
                            f'{proc.stdout}\n{proc.stderr}')
@@ -135,38 +153,33 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(set(wanted) - set(ENTRIES) - {'lockstep'})
     if unknown:
         parser.error(f'unknown entries {", ".join(unknown)}')
-    allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
-    domain = allocator.acquire()
     result: dict = {'load_average_1min': os.getloadavg()[0], 'load': opts.load,
                     'scenario': 'fig3a', 'duration_s': opts.duration, 'cpus': os.cpu_count()}
-    try:
-        env = ros_env(domain, prefix=_prefix())
-        with tempfile.TemporaryDirectory() as tmp, busy_processes(opts.load):
-            timer = Path(tmp) / 'timer.yaml'
-            timer.write_text('/**/controller:\n  ros__parameters:\n    trigger: timer\n')
-            base = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration',
-                    str(opts.duration))
-            for name, extra in ENTRIES.items():
-                if name not in wanted:
-                    continue
-                sys.stderr.write(f'-- {name}\n')
-                metrics, graph, _ = run_launcher(env, Path(tmp) / name, *base,
-                                                 *_args(extra, timer))
-                result[name] = realtime_figures(metrics, graph)
-            if 'lockstep' in wanted:
-                result['lockstep'] = {}
-                for name, extra in LOCKSTEP.items():
-                    sys.stderr.write(f'-- lockstep {name}\n')
-                    _, graph, text = run_launcher(env, Path(tmp) / f'ls_{name}', '--scenario',
-                                                  'fig3e', '--mode', 'lockstep', '--duration',
-                                                  '3', *extra)
-                    speed = re.search(r'lockstep speed (\d+) steps/s', text)
-                    result['lockstep'][name] = {
-                        'steps_per_s': int(speed.group(1)) if speed else None,
-                        'cpu_share': graph['cpu_share'],
-                        'cycle_cost_us': cycle_costs(graph)}
-    finally:
-        allocator.release(domain)
+    with bench_ros_env() as env, tempfile.TemporaryDirectory() as tmp, \
+            busy_processes(opts.load):
+        timer = Path(tmp) / 'timer.yaml'
+        timer.write_text('/**/controller:\n  ros__parameters:\n    trigger: timer\n')
+        base = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration',
+                str(opts.duration))
+        for name, extra in ENTRIES.items():
+            if name not in wanted:
+                continue
+            sys.stderr.write(f'-- {name}\n')
+            metrics, graph, _ = run_launcher(env, Path(tmp) / name, *base,
+                                             *_args(extra, timer))
+            result[name] = realtime_figures(metrics, graph)
+        if 'lockstep' in wanted:
+            result['lockstep'] = {}
+            for name, extra in LOCKSTEP.items():
+                sys.stderr.write(f'-- lockstep {name}\n')
+                _, graph, text = run_launcher(env, Path(tmp) / f'ls_{name}', '--scenario',
+                                              'fig3e', '--mode', 'lockstep', '--duration',
+                                              '3', *extra)
+                speed = re.search(r'lockstep speed (\d+) steps/s', text)
+                result['lockstep'][name] = {
+                    'steps_per_s': int(speed.group(1)) if speed else None,
+                    'cpu_share': graph['cpu_share'],
+                    'cycle_cost_us': cycle_costs(graph)}
     print(json.dumps(result))
     return 0
 

@@ -28,6 +28,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from sim_plant.plant_node import NOT_MATCHED
 from std_srvs.srv import Trigger
 
 __all__ = ['Monitor', 'GRAPH_NODES', 'MONITOR_NAME']
@@ -200,7 +201,7 @@ class Monitor:
                     if time.monotonic() > deadline:
                         raise RuntimeError('plant/start did not answer in time')
                 result = future.result()
-                if result is None or not result.message.startswith('not started: no '):
+                if result is None or result.message != NOT_MATCHED:
                     break
                 if time.monotonic() > deadline:
                     raise RuntimeError(f'plant/start refused: {result.message}')

@@ -81,7 +81,6 @@ class ControllerNode(LoopNode):
         self._running = False       # all inputs have been fresh once
         self._owed = 0              # trigger state: states not yet commanded
         self._owed_since = 0        # arrival of the oldest of them, ns
-        self._cycle_states = 0      # states received by the last rate_hz cycle
         super().__init__('controller')
         values = self.parameters.values
         self.joints = JointOrder(values['joints'])

@@ -104,7 +104,7 @@ def make_executor(kind: str = EXECUTORS[0], context=None):
             from rclpy.experimental import EventsExecutor
             return EventsExecutor(context=context)
         except ImportError:  # pragma: no cover - older rclpy
-            kind = 'single'
+            pass
     return SingleThreadedExecutor(context=context)
 
 

@@ -107,8 +107,8 @@ def test_launcher_waits_for_nodes_started_elsewhere(process_guard, node_env, lau
     graph = json.loads((out / 'graph.json').read_text())
     assert set(graph['cpu_share']) == {'container', 'launcher'}, graph['cpu_share']
     # the launcher's container held plant and reference only; the remote one still runs
-    run_yaml = (out / 'logs' / 'container.log').read_text()
-    assert '[plant]' in run_yaml and '[estimator]' not in run_yaml, run_yaml[-2000:]
+    log = (out / 'logs' / 'container.log').read_text()
+    assert '[plant]' in log and '[estimator]' not in log, log[-2000:]
     assert remote.poll() is None
 
 
