@@ -188,7 +188,9 @@ def test_compensation_switch_and_reset_ramp(run):
         probe.publish_array(khat_pub, [50.0])
         return bool(run.cmds) and run.cmds[-1] == 40.0
     run.wait(inputs, 20.0, 'u = 50 - 20 * 0.5')
-    n = len(run.cmds)
+    # from the last command seen at 40: the first ramped one may be the next to arrive
+    n = len(run.cmds) - 1
+    assert run.cmds[n] == 40.0
     assert probe.call(SetBool, '/controller/enable_compensation',
                       SetBool.Request(data=False)).success
     run.wait(lambda: run.cmds[-1] == -10.0, 10.0, 'compensation did not go off')
