@@ -2,11 +2,11 @@
 """
 Write the mutation-testing report of ``make mutation``: score, survivors and their diffs.
 
-Reads ``mutmut results --all true`` (run from the repository root, after ``mutmut run``),
-drops the mutants listed in ``test/mutation/equivalent.txt`` (one ``name  reason`` per
-line: mutants that change no behaviour, reviewed), and writes ``OUT/REPORT.md``: the
-counts per status, the score over the non-equivalent mutants (killed / (killed +
-survived + no tests + timeouts)), and each survivor's diff (``mutmut show``).
+Reads ``mutmut results --all true`` (run from the repository root, after ``mutmut run``)
+and the reviews in ``test/mutation/reviewed/*.txt`` (one ``name  equivalent|accepted  why``
+per line, see the README there), and writes ``OUT/REPORT.md``: the counts per status, the
+score over the non-equivalent mutants (killed / (killed + survived + no tests + timeouts)),
+the score per module, and each survivor's diff (``mutmut show``) with its review if any.
 """
 
 from __future__ import annotations
@@ -22,16 +22,38 @@ KILLED = {'killed'}
 COUNTED = {'killed', 'survived', 'no tests', 'timeout', 'suspicious'}
 
 
-def equivalent_mutants(path: Path = HERE / 'equivalent.txt') -> dict[str, str]:
-    """Return reviewed equivalent mutants: name -> why it changes no behaviour."""
-    out = {}
-    if path.is_file():
-        for line in path.read_text().splitlines():
+VERDICTS = ('equivalent', 'accepted')
+
+
+class ReviewError(ValueError):
+    """A line of a review file that is not ``name  equivalent|accepted  why``."""
+
+
+def reviewed_mutants(folder: Path = HERE / 'reviewed') -> dict[str, tuple[str, str]]:
+    """Return the reviewed mutants: name -> (verdict, why)."""
+    out: dict[str, tuple[str, str]] = {}
+    for path in sorted(folder.glob('*.txt')):
+        for number, line in enumerate(path.read_text().splitlines(), 1):
             line = line.strip()
-            if line and not line.startswith('#'):
-                name, _, reason = line.partition(' ')
-                out[name] = reason.strip()
+            if not line or line.startswith('#'):
+                continue
+            fields = line.split(None, 2)
+            if len(fields) < 3 or fields[1] not in VERDICTS:
+                raise ReviewError(f'{path.name}:{number}: expected "name  '
+                                  f'{"|".join(VERDICTS)}  why", got {line!r}')
+            if fields[0] in out:
+                raise ReviewError(f'{path.name}:{number}: {fields[0]} reviewed twice')
+            out[fields[0]] = (fields[1], fields[2])
     return out
+
+
+def module_of(name: str) -> str:
+    """Return the module of a mutmut name (``pkg.mod.x_func__mutmut_3`` -> ``pkg.mod``)."""
+    parts = name.split('.')
+    for i, part in enumerate(parts):
+        if part.startswith('x_') or part.startswith('x\u01c1'):
+            return '.'.join(parts[:i])
+    return name.rpartition('.')[0]
 
 
 def _mutmut(mutmut: str, *args: str) -> str:
@@ -49,7 +71,8 @@ def main(argv: list[str] | None = None) -> int:
         name, sep, state = line.strip().rpartition(': ')
         if sep and name:
             status[name] = state.strip()
-    equivalent = equivalent_mutants()
+    reviews = reviewed_mutants()
+    equivalent = {n for n, (verdict, _) in reviews.items() if verdict == 'equivalent'}
     counts = Counter(s for n, s in status.items() if n not in equivalent)
     judged = sum(counts[s] for s in COUNTED)
     score = counts['killed'] / judged if judged else 0.0
@@ -57,14 +80,30 @@ def main(argv: list[str] | None = None) -> int:
                        if s in COUNTED - KILLED and n not in equivalent)
     lines = ['# Mutation testing', '',
              f'{len(status)} mutants; {len(equivalent)} reviewed as equivalent '
-             '(test/mutation/equivalent.txt); score over the rest '
+             '(test/mutation/reviewed/); score over the rest '
              f'{100.0 * score:.1f} % ({counts["killed"]} killed of {judged}).', '',
              '| status | mutants |', '|---|---|']
     lines += [f'| {s} | {c} |' for s, c in sorted(counts.items())]
+    per_module: dict[str, Counter] = {}
+    for name, state in status.items():
+        if name not in equivalent:
+            per_module.setdefault(module_of(name), Counter())[state] += 1
+    lines += ['', '| module | killed | survived (accepted) | no tests | other | score |',
+              '|---|---|---|---|---|---|']
+    for module, c in sorted(per_module.items()):
+        accepted = sum(1 for n in survivors if module_of(n) == module and n in reviews)
+        module_judged = sum(c[s] for s in COUNTED)
+        other = sum(v for s, v in c.items() if s not in COUNTED)
+        module_score = 100.0 * c['killed'] / module_judged if module_judged else 100.0
+        lines.append(f'| {module} | {c["killed"]} | {c["survived"]} ({accepted}) | '
+                     f'{c["no tests"]} | {other} | {module_score:.1f} % |')
     lines += ['', '## Survivors', '']
     for name in survivors:
-        lines += [f'### {name} ({status[name]})', '', '```diff',
-                  _mutmut(opts.mutmut, 'show', name).strip(), '```', '']
+        why = reviews.get(name)
+        lines += [f'### {name} ({status[name]})', '']
+        if why:
+            lines += [f'Accepted: {why[1]}', '']
+        lines += ['```diff', _mutmut(opts.mutmut, 'show', name).strip(), '```', '']
     opts.out.mkdir(parents=True, exist_ok=True)
     (opts.out / 'REPORT.md').write_text('\n'.join(lines) + '\n')
     print(f'mutation score {100.0 * score:.1f} % ({counts["killed"]}/{judged}), '
