@@ -20,6 +20,7 @@ from adaptive_friction_ros.core.references import make_reference, Reference
 from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
+from sim_plant.command_order import CommandOrder, GraphOrderPlant
 from sim_plant.models import make_plant, Plant
 
 __all__ = ['ClosedLoop', 'build_closed_loop', 'simulate']
@@ -30,7 +31,8 @@ Progress = Callable[[int, int], None]
 class ClosedLoop:
     """The four core objects of a run, stepped in the lockstep order."""
 
-    def __init__(self, *, plant: Plant, reference: Reference, estimator: Estimator,
+    def __init__(self, *, plant: Plant | GraphOrderPlant, reference: Reference,
+                 estimator: Estimator,
                  controller: Controller, dt_ns: int, scenario: Scenario | None = None) -> None:
         self.plant = plant
         self.reference = reference
@@ -80,9 +82,19 @@ class ClosedLoop:
 
 
 def build_closed_loop(scenario: Scenario) -> ClosedLoop:
-    """Build the closed loop of a validated scenario."""
+    """
+    Build the closed loop of a validated scenario.
+
+    A plant whose ``joints`` list the graph's joints in another order is stepped through
+    :class:`~sim_plant.command_order.GraphOrderPlant`, as the plant node takes
+    effort_commands by name: the loop and its trace are in the graph's order either way.
+    """
     p = scenario.params
-    return ClosedLoop(plant=make_plant(p['plant']), reference=make_reference(p['reference']),
+    plant: Plant | GraphOrderPlant = make_plant(p['plant'])
+    order = CommandOrder(p['plant']['joints'], p['plant']['command_joints'])
+    if not order.identity:
+        plant = GraphOrderPlant(plant, order)
+    return ClosedLoop(plant=plant, reference=make_reference(p['reference']),
                       estimator=make_estimator(p['estimator']),
                       controller=make_controller(p['controller']), dt_ns=scenario.dt_ns,
                       scenario=scenario)

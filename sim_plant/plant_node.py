@@ -34,6 +34,7 @@ from adaptive_friction_ros.ros.runner import run_node
 from rclpy.clock import Clock as RosClock, ClockType
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from sim_plant.command_order import CommandOrder
 from sim_plant.models import make_plant
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -58,6 +59,8 @@ class PlantNode(LoopNode):
         values = self.parameters.values
         self.joints = list(values['joints'])
         self.n = len(self.joints)
+        # effort_commands and friction_truth in the controller's order, /joint_states in ours
+        self.order = CommandOrder(self.joints, values['command_joints'])
         self.max_steps = values['max_steps']
         self._u = [0.0] * self.n
         self._zero = [0.0] * self.n
@@ -148,6 +151,7 @@ class PlantNode(LoopNode):
         u = self.parse(EFFORT_COMMANDS, read_array, msg, self.n)
         if u is None:
             return
+        u = self.order.plant_values(u)
         if self.mode == 'realtime':
             self._u = u
             self._command_ns = time.monotonic_ns()
@@ -202,7 +206,7 @@ class PlantNode(LoopNode):
         self.state_writer.publish(msg)  # first: the estimator -> controller chain is longest
         if self.clock_writer is not None:
             self.clock_writer.publish(Clock(clock=stamp))
-        self.truth_writer.publish_values(plant.true_kc())
+        self.truth_writer.publish_values(self.order.graph_values(plant.true_kc()))
 
 
 def main(args: list[str] | None = None) -> int:

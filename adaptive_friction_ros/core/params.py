@@ -53,8 +53,12 @@ _LAMBDA = ParamSpec('lambda', 'float', 10.0,
                     'Sliding-surface slope lambda in E = e_v + lambda e_x, 1/s.', 0.0, 1e4,
                     positive=True)
 
+_COMMAND_JOINTS = ParamSpec('command_joints', 'str[]', _JOINTS.default, "effort_commands' "
+                            "joint order (the controller's `joints`); `joints` in any order. "
+                            'Default: `joints`.', read_only=True)
+
 PLANT: tuple[ParamSpec, ...] = (
-    _JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY,
+    _JOINTS, _COMMAND_JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY,
     ParamSpec('kc', 'float[]', [50.0], 'True Coulomb friction level kc per joint, N (N m).',
               0.0, 1e6, per_joint=True),
     ParamSpec('friction_law', 'str', 'constant',
@@ -254,6 +258,8 @@ def validate_section(section: str, values: Mapping[str, Any], *,
     for spec in specs:
         raw = values.get(spec.name, spec.default)
         out[spec.name] = validate_value(spec, raw, key=f'{section}.{spec.name}', n_joints=n)
+    if 'command_joints' in names and 'command_joints' not in values:
+        out['command_joints'] = list(out['joints'])
     return out
 
 
@@ -274,6 +280,10 @@ def check_section(section: str, values: Mapping[str, Any]) -> None:
         raise ParameterError('estimator.position_max',
                              f'{values["position_max"]:g} must be above position_min '
                              f'{values["position_min"]:g}')
+    command_joints = values.get('command_joints')
+    if command_joints is not None and sorted(command_joints) != sorted(values['joints']):
+        raise ParameterError(f'{section}.command_joints', f'{command_joints} must name the '
+                             f'joints of {section}.joints {values["joints"]}')
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:

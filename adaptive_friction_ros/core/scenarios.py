@@ -66,8 +66,8 @@ class Scenario:
 
     @property
     def joints(self) -> list[str]:
-        """Joint names."""
-        return list(self.params['plant']['joints'])
+        """Joint names in the graph's order (every node's; the plant may list another)."""
+        return list(self.params['controller']['joints'])
 
     @property
     def steps(self) -> int:
@@ -200,6 +200,34 @@ def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
                                      "controller's")
 
 
+def _graph_joints(raw: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """
+    Return the graph's joint order: the controller's ``joints``, else the plant's.
+
+    Every array on the graph (khat, efforts, the true kc) is in this order; the plant alone
+    may list the same joints in another (its model's, and its /joint_states' order).
+    """
+    for section in ('controller', 'estimator', 'reference', 'plant'):
+        if 'joints' in raw[section]:
+            return raw[section]['joints']
+    return spec_for('plant', 'joints').default
+
+
+def _check_joints(section: str, values: Mapping[str, Any], joints: list[str]) -> None:
+    """Refuse a section whose joints are not the graph's (the plant's: in any order)."""
+    if section == 'plant':
+        if sorted(values['joints']) != sorted(joints):
+            raise ParameterError('plant.joints', f'{values["joints"]} must be the joints '
+                                 f'{joints} of the other nodes, in any order')
+        if values['command_joints'] != joints:
+            raise ParameterError('plant.command_joints',
+                                 f'{values["command_joints"]} must be the controller\'s '
+                                 f'joints {joints}, in its order')
+    elif values['joints'] != joints:
+        raise ParameterError(f'{section}.joints',
+                             f'{values["joints"]} differ from the graph\'s joints {joints}')
+
+
 def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
                   dt: float | None = None, duration: float | None = None,
                   extra_files: Iterable[str | Path] = ()) -> Scenario:
@@ -246,15 +274,13 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
         # the estimator's anti-windup limit is the controller's unless the file says otherwise
         raw['estimator'].setdefault('effort_limit', raw['controller'].get(
             'effort_limit', spec_for('controller', 'effort_limit').default))
-        joints = raw['plant'].get('joints', spec_for('plant', 'joints').default)
+        joints = _graph_joints(raw)
+        raw['plant'].setdefault('command_joints', joints)
         params = {}
         for section in sections:
             raw[section].setdefault('joints', joints)
             params[section] = validate_section(section, raw[section])
-            if params[section]['joints'] != params['plant']['joints']:
-                raise ParameterError(f'{section}.joints',
-                                     f'{params[section]["joints"]} differ from plant.joints '
-                                     f'{params["plant"]["joints"]}')
+            _check_joints(section, params[section], joints)
             check_section(section, params[section])
         _check_consistency(params)
         dur = duration if duration is not None else launcher.get('duration', 10.0)

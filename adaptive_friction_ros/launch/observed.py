@@ -239,7 +239,10 @@ def resume_arguments(observed: ObservedRun, name: str) -> list[str]:
     if name == 'plant':
         state = observed.last_state()
         args = ['-p', 'autostart:=true']
-        if state is not None:
-            args += param('initial_position', state[1]) + param('initial_velocity', state[2])
+        if state is not None:   # seen in the graph's joint order, given in the plant's
+            by_name = dict(zip(observed.scenario.joints, zip(state[1], state[2])))
+            own = [by_name[j] for j in observed.scenario.params['plant']['joints']]
+            args += (param('initial_position', [x for x, _ in own])
+                     + param('initial_velocity', [v for _, v in own]))
         return args
     return []

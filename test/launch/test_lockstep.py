@@ -10,13 +10,22 @@ from __future__ import annotations
 
 import json
 
+from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.core.trace import Trace
 from adaptive_friction_ros.simulator import simulate
+from afr_testing import REPO_ROOT
 import numpy as np
 import pytest
 
 TOLERANCE = 1e-9
+
+
+def want_metrics(trace: Trace) -> dict:
+    """Return the offline run's metrics (what `simulate` writes to metrics.json)."""
+    return compute_metrics(trace, source='offline', mode='offline')
+
+
 COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
 
 
@@ -73,3 +82,26 @@ def test_params_file_is_layered_over_the_scenario(launcher, tmp_path):
     assert float(np.max(np.abs(got.khat - want.khat))) <= TOLERANCE
     assert float(np.max(np.abs(got.u - want.u))) <= TOLERANCE
     assert float(np.max(np.abs(got.khat - base.khat))) > 1.0, 'the params file had no effect'
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_plant_joints_in_another_order_give_the_same_per_joint_metrics(launcher, tmp_path):
+    """The plant lists [elbow, wrist], every other node [wrist, elbow]: same run, by name."""
+    data = REPO_ROOT / 'test' / 'data'
+    out = tmp_path / 'out'
+    code, output = launcher.run('--scenario', data / 'two_masses.yaml', '--params',
+                                data / 'plant_joints_reversed.yaml', '--mode', 'lockstep',
+                                '--duration', '1.0', '--out', out, '--no-plots')
+    assert code == 0, output
+    got = Trace.load(out / 'trace.npz')
+    want = simulate(load_scenario(data / 'two_masses.yaml', duration=1.0))   # one order
+    assert got.joints == want.joints == ['wrist', 'elbow']
+    for column in COLUMNS:
+        diff = float(np.max(np.abs(getattr(got, column) - getattr(want, column))))
+        assert diff <= TOLERANCE, f'{column} differs from simulate by {diff:g}'
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['joints'] == ['wrist', 'elbow']
+    assert metrics['kc_final'] == [50.0, 20.0]
+    for key in ('rms_error', 'khat_final', 'effort_rms', 'khat_settling_time_s'):
+        assert metrics[key] == pytest.approx(want_metrics(want)[key], abs=1e-9), key

@@ -119,3 +119,47 @@ def test_estimator_gives_the_same_estimates_in_any_joint_order(process_guard, no
     assert len(runs[0]) == len(runs[1])
     for a, b in zip(*runs):
         assert a == pytest.approx(b, abs=1e-12), (a, b)
+
+
+PLANT_PARAMS = """
+/**/plant:
+  ros__parameters:
+    joints: [elbow, wrist]
+    command_joints: [wrist, elbow]
+    model: single_mass
+    kc: [20.0, 50.0]
+    effort_limit: [0.0, 0.0]
+    command_timeout: 5.0
+"""
+
+
+@pytest.mark.ros
+def test_plant_takes_commands_in_the_controllers_order(process_guard, node_env,
+                                                       ros_context, tmp_path):
+    """The plant lists [elbow, wrist]; effort_commands come as [wrist, elbow]."""
+    from std_msgs.msg import Float64MultiArray
+
+    params = tmp_path / 'plant.yaml'
+    params.write_text(PLANT_PARAMS)
+    proc = process_guard.popen([executable('plant'), '--ros-args', '--params-file', params],
+                               env=node_env)
+    probe = GraphProbe(ros_context, listen=('joint_states',))
+    try:
+        truth: list[list[float]] = []
+        probe.node.create_subscription(Float64MultiArray, 'plant/friction_truth',
+                                       lambda m: truth.append(list(m.data)), 100)
+        cmd_pub = probe.node.create_publisher(Float64MultiArray, 'effort_commands', 10)
+        probe.wait(lambda: cmd_pub.get_subscription_count() >= 1 and probe.states and truth,
+                   60.0, f'plant not up: {process_guard.output(proc)[-800:]}')
+        # wrist 60 N against kc 50: a = 10 m/s^2; elbow 25 N against kc 20: a = 5 m/s^2.
+        # Taken by position, the elbow would get 60 N (a = 40) and the wrist stick at 25 N.
+        probe.wait(lambda: probe.publish_array(cmd_pub, [60.0, 25.0])
+                   or (probe.states and probe.states[-1].velocity[1] > 0.2), 20.0, 'no motion')
+        last = probe.states[-1]
+        assert list(last.name) == ['elbow', 'wrist']
+        assert list(last.effort) == [25.0, 60.0]
+        elbow_v, wrist_v = last.velocity
+        assert elbow_v / wrist_v == pytest.approx(0.5, rel=1e-6)
+        assert truth[-1] == [50.0, 20.0]        # in the controller's order: wrist, elbow
+    finally:
+        probe.close()
