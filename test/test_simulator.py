@@ -2,43 +2,16 @@
 
 from __future__ import annotations
 
-from adaptive_friction_ros.core.control import make_controller
-from adaptive_friction_ros.core.estimators import make_estimator
-from adaptive_friction_ros.core.references import make_reference
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.core.trace import FIELDS, Trace
 from adaptive_friction_ros.simulator import build_closed_loop, simulate
 import numpy as np
 import pytest
-from sim_plant.models import make_plant
 
 
-def test_closed_loop_is_the_lockstep_step_order():
-    """Re-run the four core objects by hand in the documented order: bit-identical."""
-    scenario = load_scenario('fig3a', duration=0.5)
-    trace = simulate(scenario)
-    p = scenario.params
-    plant, ref = make_plant(p['plant']), make_reference(p['reference'])
-    est, ctrl = make_estimator(p['estimator']), make_controller(p['controller'])
-    assert trace.n_steps == scenario.steps == 500
-    for k in range(scenario.steps):
-        t = plant.t_ns / 1e9
-        assert plant.t_ns == k * scenario.dt_ns and trace.t[k] == t
-        sample = ref.sample(t)
-        khat = est.update(t=t, dt=0.0 if k == 0 else 1e-3, x=plant.x, v=plant.v,
-                          u=plant.u_applied, ref=sample)
-        u = ctrl.compute(x=plant.x, v=plant.v, ref=sample, khat=khat)
-        assert trace.x[k, 0] == plant.x[0] and trace.v[k, 0] == plant.v[0]
-        assert trace.xd[k, 0] == sample[0][0] and trace.khat[k, 0] == khat[0]
-        assert trace.u[k, 0] == u[0] and trace.kc[k, 0] == plant.true_kc()[0]
-        plant.step(u, scenario.dt_ns)
-
-
-def test_runs_are_deterministic_and_the_trace_round_trips(tmp_path):
-    scenario = load_scenario('fig5', duration=0.3)
-    a, b = simulate(scenario), simulate(scenario)
-    for name in ('t',) + FIELDS:
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+def test_the_trace_round_trips(tmp_path):
+    """Save and load a trace (the loop itself: test_closed_loop_independent.py)."""
+    a = simulate(load_scenario('fig5', duration=0.3))
     assert a.joints == ['joint1', 'joint2'] and a.x.shape == (300, 2)
     path = a.save(tmp_path / 'trace.npz')
     back = Trace.load(path)
