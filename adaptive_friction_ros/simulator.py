@@ -22,6 +22,8 @@ from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
 from sim_plant.command_order import CommandOrder, GraphOrderPlant
 from sim_plant.models import make_plant, Plant
+from sim_plant.sensed_plant import SensedPlant
+from sim_plant.sensor import make_sensor
 
 __all__ = ['ClosedLoop', 'build_closed_loop', 'simulate']
 
@@ -31,7 +33,7 @@ Progress = Callable[[int, int], None]
 class ClosedLoop:
     """The four core objects of a run, stepped in the lockstep order."""
 
-    def __init__(self, *, plant: Plant | GraphOrderPlant, reference: Reference,
+    def __init__(self, *, plant: Plant | SensedPlant | GraphOrderPlant, reference: Reference,
                  estimator: Estimator,
                  controller: Controller, dt_ns: int, scenario: Scenario | None = None) -> None:
         self.plant = plant
@@ -85,12 +87,17 @@ def build_closed_loop(scenario: Scenario) -> ClosedLoop:
     """
     Build the closed loop of a validated scenario.
 
-    A plant whose ``joints`` list the graph's joints in another order is stepped through
+    A plant with a sensor model is seen through it (:class:`~sim_plant.sensed_plant.
+    SensedPlant`: the trace holds what /joint_states would carry).  A plant whose ``joints``
+    list the graph's joints in another order is stepped through
     :class:`~sim_plant.command_order.GraphOrderPlant`, as the plant node takes
     effort_commands by name: the loop and its trace are in the graph's order either way.
     """
     p = scenario.params
-    plant: Plant | GraphOrderPlant = make_plant(p['plant'])
+    plant: Plant | SensedPlant | GraphOrderPlant = make_plant(p['plant'])
+    sensor = make_sensor(p['plant'])
+    if sensor is not None:
+        plant = SensedPlant(plant, sensor)
     order = CommandOrder(p['plant']['joints'], p['plant']['command_joints'])
     if not order.identity:
         plant = GraphOrderPlant(plant, order)

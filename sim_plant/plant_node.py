@@ -36,6 +36,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from sim_plant.command_order import CommandOrder
 from sim_plant.models import make_plant
+from sim_plant.sensor import make_sensor
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -96,6 +97,7 @@ class PlantNode(LoopNode):
 
     def configure(self, values: dict) -> None:  # noqa: D102
         self.plant = self.build(values)
+        self.sensor = make_sensor(values)    # read-only parameters: kept on reconfigure
         self.dt_ns = period_ns(values['rate_hz'])
         self.timeout_ns = int(values['command_timeout'] * 1e9)
 
@@ -202,7 +204,11 @@ class PlantNode(LoopNode):
         stamp = ns_to_stamp(self.epoch_ns + plant.t_ns)
         msg = self._state
         msg.header.stamp = stamp
-        msg.position, msg.velocity, msg.effort = plant.x, plant.v, plant.u_applied
+        if self.sensor is None:
+            msg.position, msg.velocity, msg.effort = plant.x, plant.v, plant.u_applied
+        else:   # one sample per state, as SensedPlant takes it offline
+            msg.position, msg.velocity, msg.effort = self.sensor.measure(
+                plant.t_ns, plant.x, plant.v, plant.u_applied)
         self.state_writer.publish(msg)  # first: the estimator -> controller chain is longest
         if self.clock_writer is not None:
             self.clock_writer.publish(Clock(clock=stamp))

@@ -5,8 +5,7 @@ Each node section (``plant``, ``reference``, ``estimator``, ``controller``, ``re
 a tuple of :class:`~adaptive_friction_ros.core.paramspec.ParamSpec`.  The ROS nodes declare
 exactly these parameters (with descriptions and ranges) and refuse any other; the scenario
 loader validates YAML files against them; ``simulate --set`` uses them to parse overrides;
-docs/PARAMETERS.md is generated from them.  Per-joint parameters are arrays with one entry
-per joint; a single value is broadcast to every joint when a section is validated.
+docs/PARAMETERS.md is generated from them.  Per-joint arrays broadcast a single value.
 
 The first four sections hold the closed loop's laws and models (:data:`LOOP_SECTIONS`, the
 sections of a scenario file) followed by the parameters of the running node (timing mode,
@@ -22,6 +21,7 @@ from typing import Any, Mapping
 from adaptive_friction_ros.core.node_params import (CONTROLLER_NODE, ESTIMATOR_NODE,
                                                     PLANT_NODE, RECORDER, REFERENCE_NODE)
 from adaptive_friction_ros.core.paramspec import ParameterError, ParamSpec, validate_value
+from adaptive_friction_ros.core.sensor_params import SENSOR
 
 __all__ = [
     'ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
@@ -94,7 +94,7 @@ PLANT: tuple[ParamSpec, ...] = (
               'Integration substeps per step for the arm and the varying-friction laws '
               '(midpoint rule, second order in kc(t) and kc(x); the constant-kc single mass '
               'is integrated in closed form).', 1, 10000),
-)
+) + SENSOR
 
 REFERENCE: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE,
