@@ -25,6 +25,7 @@ import numpy as np
 SCENARIOS = (
     'fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c', 'fig4e',
     'fig5', 'fig5_nocomp', 'fig5_fast', 'fig6', 'fig6_gradient', 'fig8', 'fig8_gradient',
+    'fig3a_encoder', 'fig3e_noisy',
 )
 
 #: Steady-state error bound of a tracking case, as a fraction of the square-wave amplitude.
@@ -123,6 +124,31 @@ def _arm_fast(runs: Mapping[str, Run]) -> Finding:
                    all(v is not None and v < 1.5 for v in t5))
 
 
+#: Chatter bound of the real-sensor claims: friction-term reversals per second, last 2 s.
+REVERSALS_BOUND = 10.0
+
+
+def _real_sensor(name: str, exact: str, sse_ratio: float) -> Callable[[Mapping[str, Run]],
+                                                                      Finding]:
+    """Check khat within 5 % of kc from 1 s on, few reversals, sse near the exact run's."""
+    def check(runs: Mapping[str, Run]) -> Finding:
+        run = runs[name]
+        trace = run.trace
+        after = trace.window(1.0)
+        kc = trace.kc[after, 0]
+        worst = float(np.max(np.abs(trace.khat[after, 0] - kc) / np.abs(kc)))
+        flips = run.metrics['friction_reversals_per_s'][0]
+        sse = run.metrics['steady_state_error'][0]
+        floor = runs[exact].metrics['steady_state_error'][0]
+        ratio = sse / floor if sse is not None and floor else float('inf')
+        ok = worst < 0.05 and flips is not None and flips < REVERSALS_BOUND \
+            and ratio < sse_ratio
+        return Finding(f'|khat - kc| <= {100 * worst:.1f} % from 1 s on, {_fmt(flips)} '
+                       f'reversals/s, steady-state error {_fmt(sse)} ({ratio:.1f}x that '
+                       f'of {exact})', ok)
+    return check
+
+
 #: RMS e [15, 30] s that EQUATIONS.md section 5 expects of the periodic laws, and the margin
 #: our criterion allows above it (the finer step of ``--dt 1e-4`` only lowers the error).
 PERIODIC_EXPECTED = {'fig6': 1.5e-4, 'fig8': 2.4e-4}
@@ -178,6 +204,14 @@ CLAIMS: tuple[Claim, ...] = (
           'RMS e [15,30] ~2.4e-4',
           'RMS e [15,30] s < 2.52e-4 (2.4e-4 + 5 %) and >= 5x better than gradient',
           ('fig8', 'fig8_gradient'), _versus_baseline('fig8', 'fig8_gradient')),
+    Claim('Encoder', '(ours) fig3a through 1e-5 m counts, finite-difference velocity, with '
+          'the recommended settings', 'not in the paper',
+          'khat within 5 % from 1 s on, < 10 reversals/s, sse < 8x the exact fig3a',
+          ('fig3a_encoder', 'fig3a'), _real_sensor('fig3a_encoder', 'fig3a', 8.0)),
+    Claim('Velocity noise', '(ours) fig3e with 0.02 m/s velocity noise, with the recommended '
+          'settings', 'not in the paper',
+          'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3e',
+          ('fig3e_noisy', 'fig3e'), _real_sensor('fig3e_noisy', 'fig3e', 3.0)),
 )
 
 #: Comparison figures: file stem -> (scenarios, what, title).

@@ -10,14 +10,21 @@ Control laws with friction feed-forward (EQUATIONS.md sections 1, 3, 4).
 
 ``s`` is the compensation direction (:func:`compensation_sign`): ``sgn(v)`` while moving; at
 rest the ``intent`` mode uses the sign of the feedback push (the friction-free part of the
-command), the ``velocity`` mode the paper's literal ``sgn(0) = 0``.  The sliding-surface push
-is :func:`adaptive_friction_ros.core.sliding.sliding_push`, which the section-4 estimators use
-for their own ``s``.  Efforts in N (N m); the command is clipped to ``effort_limit`` when that
-is > 0.
+command), the ``velocity`` mode the paper's literal ``sgn(0) = 0``.  For real sensors
+(``direction``, ``v_eps``): ``measured`` counts |v| < v_eps as rest; ``reference`` takes
+``sgn(xd')`` (the intent sign where xd' = 0); ``smooth`` takes ``tanh(v / v_eps)``, as
+static compensators do (the intent sign at v = 0).  At rest the intent is the push of the
+state with v = 0 (a noisy v would flip it), and with ``rest_push_min`` > 0 a push weaker
+than that keeps the last direction (hysteresis: no hunting around a target).
+
+The sliding-surface push is :func:`adaptive_friction_ros.core.sliding.sliding_push`, which
+the section-4 estimators use for their own ``s``.  Efforts in N (N m); the command is
+clipped to ``effort_limit`` when that is > 0.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import make_dynamics
@@ -59,6 +66,11 @@ class Controller:
     def retune(self, params: Mapping[str, Any]) -> None:
         """Take new (validated) gains; takes effect on the next ``compute``."""
         self.sign_mode = params['sign_mode']
+        self.v_eps = [float(e) for e in params['v_eps']]
+        self.direction_source = params['direction']
+        self.rest_push_min = float(params['rest_push_min'])
+        self._exact_sensor = (self.direction_source == 'measured' and not any(self.v_eps)
+                              and self.rest_push_min == 0.0)
         self.effort_limit = [float(e) for e in params['effort_limit']]
         self.dynamics = make_dynamics(params, self.n)
 
@@ -72,17 +84,50 @@ class Controller:
         """Return the effort command for state (x, v), reference sample and estimate."""
         u, push = self.feedback(x, v, ref)
         intent = self.sign_mode == 'intent'
-        self.direction = [compensation_sign(v[i], push[i], intent) for i in range(self.n)]
+        if self._exact_sensor:
+            self.direction = [compensation_sign(v[i], push[i], intent) for i in range(self.n)]
+        else:
+            # at rest (inside the dead zone) the intent is the push of the state at rest:
+            # the feedback of a noisy v would flip it with the noise
+            w = [vi if abs(vi) >= eps else 0.0 for vi, eps in zip(v, self.v_eps)]
+            rest_push = self.feedback(x, w, ref)[1] if w != list(v) else push
+            last = self.direction
+            self.direction = [self._sensed_direction(v[i], w[i], rest_push[i], ref[1][i],
+                                                     self.v_eps[i], intent, last[i])
+                              for i in range(self.n)]
         if self.compensate:
             for i in range(self.n):
                 u[i] += khat[i] * self.direction[i]
         self.saturated = saturate(u, self.effort_limit)
         return u
 
+    def _sensed_direction(self, v: float, w: float, push: float, vd: float, eps: float,
+                          intent: bool, last: float) -> float:
+        """
+        Return s of one joint from a real sensor (see the module docstring).
+
+        ``w`` is v, or 0 inside the dead zone; ``push`` the rest push where w = 0; ``last``
+        the joint's s at the previous compute.
+        """
+        source = self.direction_source
+        if source == 'reference' and vd != 0.0:
+            return sgn(vd)
+        if source == 'smooth' and v != 0.0:
+            return math.tanh(v / eps)
+        if w != 0.0:
+            return sgn(w)
+        if abs(push) < self.rest_push_min and last != 0.0:
+            return last       # hysteresis: too weak a push to mean a new direction
+        return compensation_sign(0.0, push, intent)
+
     @property
     def label(self) -> str:
         """Short human-readable description, for figure titles and logs."""
-        return self.law + ('' if self.compensate else ' (no compensation)')
+        text = self.law + ('' if self.compensate else ' (no compensation)')
+        if not self._exact_sensor:
+            text += f' (s: {self.direction_source}, v_eps ' + '/'.join(
+                f'{e:g}' for e in self.v_eps) + ')'
+        return text
 
 
 class FeedbackLinearization(Controller):

@@ -68,6 +68,10 @@ class LyapunovEstimator(Estimator):
         self.dynamics = make_dynamics(params, self.n)
         self.coupled = bool(params['coupled'])
         self.raise_only = params['stuck_learning'] == 'raise_only'
+        self.hold_at_rest = params['stuck_learning'] == 'hold'
+        self.v_eps = [float(e) for e in params['v_eps']]
+        self._dead_zone = any(self.v_eps)
+        self._mean_effort = params['velocity_estimate'] == 'difference'
         self._scalar = isinstance(self.dynamics, MassDynamics)
         self._intent = self.sign_mode == 'intent'
 
@@ -75,20 +79,59 @@ class LyapunovEstimator(Estimator):
         super().reset()
         self._x: list[float] | None = None
         self._v: list[float] | None = None
+        self._u: list[float] | None = None
 
     def restart(self) -> None:  # noqa: D102
-        self._x = self._v = None
+        self._x = self._v = self._u = None
 
     def update(self, *, t, dt, x, v, u, ref):  # noqa: D102
-        x0, v0 = self._x, self._v
-        self._x, self._v = list(x), list(v)
+        x0, v0, u0 = self._x, self._v, self._u
+        self._x, self._v, self._u = list(x), list(v), list(u)
         if x0 is None or dt <= 0.0:
             return list(self.khat)
+        # w: the velocities the step is classified by (inside the dead zone: at rest)
+        w0, w1 = (self._at_rest(v0), self._at_rest(v)) if self._dead_zone else (v0, v)
+        dv = [b - a for a, b in zip(v0, v)]
+        moving_u, spans = u, None
+        if self._mean_effort and u0 is not None:
+            moving_u, spans = self._difference_terms(w0, w1, u0, u)
         if self._scalar:
-            self._update_scalar(dt, v0, v, u)
+            self._update_scalar(dt, w0, w1, dv, u, moving_u, spans)
         else:
-            self._update_coupled(dt, x0, v0, v, u)
+            self._update_coupled(dt, x0, v0, w0, w1, dv, u, moving_u, spans)
         return list(self.khat)
+
+    @staticmethod
+    def _difference_terms(w0: Sequence[float], w1: Sequence[float], u0: Sequence[float],
+                          u1: Sequence[float]) -> tuple[list[float], list[float]]:
+        """
+        Return the effort and the fraction of dt a difference velocity's change answers to.
+
+        The reported v_k is the mean velocity over the step before t_k, so for held efforts
+        v_k - v_{k-1} = (a_{k-1} + a_{k-2}) dt / 2: the mean of the last two efforts over a
+        whole step; after a step at rest (a_{k-2} = 0) only a_{k-1} over half a step.
+        """
+        efforts, spans = [], []
+        for a, b, e0, e1 in zip(w0, w1, u0, u1):
+            broke_away = a == 0.0 and b != 0.0
+            efforts.append(e1 if broke_away else 0.5 * (e0 + e1))
+            spans.append(0.5 if broke_away else 1.0)
+        return efforts, spans
+
+    def _at_rest(self, v: Sequence[float]) -> list[float]:
+        """Return ``v`` with every joint inside its dead zone ``|v| < v_eps`` set to 0."""
+        return [0.0 if abs(vi) < eps else vi for vi, eps in zip(v, self.v_eps)]
+
+    @staticmethod
+    def _speed_change(s: float, w1: float, dv: float) -> float:
+        """
+        Return the change of speed along s over the step: s (v1 - v0) while moving at the end.
+
+        That is |v1| - |v0| when both have sign s (bit for bit), and it stays right when v0
+        was inside the dead zone with either sign; 0 at rest at both ends, where the
+        reported change is only noise.
+        """
+        return s * dv if w1 != 0.0 else 0.0
 
     def _step_terms(self, i: int, dt: float, w0: float, w1: float,
                     push: float, inertia: float) -> tuple[float, float]:
@@ -99,7 +142,7 @@ class LyapunovEstimator(Estimator):
             s = sgn(w1)
         else:                    # at rest at both ends: the intent sign of the applied push
             s = compensation_sign(0.0, push, self._intent)
-            if s == 0.0:
+            if s == 0.0 or self.hold_at_rest:
                 return 0.0, 0.0
         sigma = self.shapes[i].chord(abs(w0), abs(w1))
         cap = inertia / dt
@@ -111,19 +154,23 @@ class LyapunovEstimator(Estimator):
             return k0
         return k1
 
-    def _update_scalar(self, dt: float, v0: Sequence[float], v1: Sequence[float],
-                       u: Sequence[float]) -> None:
+    def _update_scalar(self, dt: float, w0: Sequence[float], w1: Sequence[float],
+                       dv: Sequence[float], u: Sequence[float], moving_u: Sequence[float],
+                       spans: Sequence[float] | None) -> None:
         m = self.dynamics.mass
         for i in range(self.n):
-            s, sigma = self._step_terms(i, dt, v0[i], v1[i], u[i], m)
+            s, sigma = self._step_terms(i, dt, w0[i], w1[i], u[i], m)
             if s == 0.0:
                 continue
             k0 = self.khat[i]
-            k1 = k0 + sigma * ((s * u[i] - k0) * dt / m - (abs(v1[i]) - abs(v0[i])))
-            self.khat[i] = self._project(i, self._stuck_floor(k0, k1, v0[i], v1[i]))
+            ui, h = (moving_u[i], dt * spans[i]) if spans and w1[i] != 0.0 else (u[i], dt)
+            k1 = k0 + sigma * ((s * ui - k0) * h / m - self._speed_change(s, w1[i], dv[i]))
+            self.khat[i] = self._project(i, self._stuck_floor(k0, k1, w0[i], w1[i]))
 
     def _update_coupled(self, dt: float, x0: Sequence[float], v0: Sequence[float],
-                        v1: Sequence[float], u: Sequence[float]) -> None:
+                        w0: Sequence[float], w1: Sequence[float], dv: Sequence[float],
+                        u: Sequence[float], moving_u: Sequence[float],
+                        spans: Sequence[float] | None) -> None:
         n = self.n
         if self.coupled:
             minv = self.dynamics.inverse_inertia(x0)
@@ -132,9 +179,15 @@ class LyapunovEstimator(Estimator):
         bias = self.dynamics.bias(x0, v0)
         drive = [u[i] - bias[i] for i in range(n)]
         a0 = [sum(minv[i][j] * drive[j] for j in range(n)) for i in range(n)]
-        terms = [self._step_terms(i, dt, v0[i], v1[i], a0[i], 1.0 / minv[i][i])
+        terms = [self._step_terms(i, dt, w0[i], w1[i], a0[i], 1.0 / minv[i][i])
                  for i in range(n)]
-        broken = [j for j in range(n) if _stops_or_reverses(v0[j], v1[j])]
+        h = [dt] * n
+        if spans:   # what a backward-difference velocity's change answers to (see above)
+            mdrive = [moving_u[i] - bias[i] for i in range(n)]
+            moving_a0 = [sum(minv[i][j] * mdrive[j] for j in range(n)) for i in range(n)]
+            a0 = [moving_a0[i] if w1[i] != 0.0 else a0[i] for i in range(n)]
+            h = [dt * spans[i] if w1[i] != 0.0 else dt for i in range(n)]
+        broken = [j for j in range(n) if _stops_or_reverses(w0[j], w1[j])]
         fhat = [terms[j][0] * self.khat[j] for j in range(n)]
         new = list(self.khat)
         for i, (s, sigma) in enumerate(terms):
@@ -143,13 +196,17 @@ class LyapunovEstimator(Estimator):
             if s == 0.0 or any(minv[i][j] != 0.0 for j in broken):
                 continue
             predicted = a0[i] - sum(minv[i][j] * fhat[j] for j in range(n))
-            k1 = self.khat[i] + sigma * (s * predicted * dt - (abs(v1[i]) - abs(v0[i])))
-            new[i] = self._project(i, self._stuck_floor(self.khat[i], k1, v0[i], v1[i]))
+            k1 = self.khat[i] + sigma * (s * predicted * h[i]
+                                         - self._speed_change(s, w1[i], dv[i]))
+            new[i] = self._project(i, self._stuck_floor(self.khat[i], k1, w0[i], w1[i]))
         self.khat = new
 
     @property
     def label(self) -> str:  # noqa: D102
         parts = [f'{g.name} k={g.k:g} mu={g.mu:g}' for g in self.shapes]
         form = '' if self._scalar else (' coupled' if self.coupled else ' per-joint')
-        stuck = ', stuck: raise only' if self.raise_only else ''
+        stuck = (', stuck: raise only' if self.raise_only
+                 else ', stuck: hold' if self.hold_at_rest else '')
+        if self._dead_zone:
+            stuck += ', v_eps ' + '/'.join(f'{e:g}' for e in self.v_eps)
         return 'lyapunov' + form + ' ' + '; '.join(parts) + stuck

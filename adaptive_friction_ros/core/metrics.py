@@ -11,7 +11,11 @@ Per joint (arrays in ``joints`` order), with e = x - xd:
 * ``khat_settling_time_s``: first time after which |khat - kc| <= 5 % kc for good
   (null = never);
 * ``effort_rms``: RMS of the command;
-* ``reversals_per_s``: velocity sign changes per second over the last 2 s.
+* ``reversals_per_s``: velocity sign changes per second over the last 2 s;
+* chatter, over the last 2 s: ``friction_reversals_per_s``, the steps per second whose
+  command changes by more than khat (a reversal of the friction term khat s moves the
+  command by 2 khat; a reference step counts too), and ``effort_hf_rms``, the RMS of the
+  command's content above :data:`CHATTER_HZ` (N; its spectrum, mean removed).
 """
 
 from __future__ import annotations
@@ -23,7 +27,12 @@ from adaptive_friction_ros.core.references import square_half_period
 from adaptive_friction_ros.core.trace import Trace
 import numpy as np
 
-__all__ = ['compute_metrics', 'settling_time', 'steady_state_error', 'rms']
+__all__ = ['CHATTER_HZ', 'compute_metrics', 'effort_hf_rms', 'friction_reversals_per_s',
+           'settling_time', 'steady_state_error', 'rms']
+
+#: The frequency above which the command's content is chatter (``effort_hf_rms``), Hz: well
+#: above the closed loop's bandwidth (14 rad/s for the paper's gains) and the references'.
+CHATTER_HZ = 50.0
 
 
 def _clean(value: float) -> float | None:
@@ -33,6 +42,32 @@ def _clean(value: float) -> float | None:
 def rms(values: np.ndarray) -> float:
     """Root mean square of ``values`` (nan for an empty array)."""
     return float(np.sqrt(np.mean(np.square(values)))) if values.size else math.nan
+
+
+def friction_reversals_per_s(u: np.ndarray, khat: np.ndarray, span_s: float) -> float | None:
+    """Return the steps per second where |u_k - u_{k-1}| > khat_k, over ``span_s`` seconds."""
+    if span_s <= 0.0 or u.size < 2:
+        return None
+    jumps = np.abs(np.diff(u)) > np.abs(khat[1:])
+    return int(np.count_nonzero(jumps)) / span_s
+
+
+def effort_hf_rms(u: np.ndarray, dt: float, *, above_hz: float = CHATTER_HZ) -> float | None:
+    """
+    Return the RMS of ``u``'s content above ``above_hz`` (Parseval over its real FFT).
+
+    The mean is removed first; a bin exactly at ``above_hz`` is not counted.
+    """
+    n = u.size
+    if n < 2 or dt <= 0.0:
+        return None
+    spectrum = np.fft.rfft(u - np.mean(u))
+    freq = np.fft.rfftfreq(n, dt)
+    power = np.abs(spectrum) ** 2
+    power[1:] *= 2.0                         # the negative frequencies
+    if n % 2 == 0:
+        power[-1] /= 2.0                     # the Nyquist bin has no twin
+    return float(np.sqrt(np.sum(power[freq > above_hz]) / n / n))
 
 
 def settling_time(t: np.ndarray, khat: np.ndarray, kc: np.ndarray, *,
@@ -85,6 +120,7 @@ def compute_metrics(trace: Trace, *, source: str, mode: str,
         'rms_error': [], 'rms_error_second_half': [], 'max_abs_error_last_period': [],
         'steady_state_error': [], 'khat_final': [], 'kc_final': [],
         'khat_settling_time_s': [], 'effort_rms': [], 'reversals_per_s': [],
+        'friction_reversals_per_s': [], 'effort_hf_rms': [],
     }
     for j in range(n):
         e = err[:, j]
@@ -102,6 +138,9 @@ def compute_metrics(trace: Trace, *, source: str, mode: str,
         signs = signs[signs != 0]
         flips = int(np.count_nonzero(signs[1:] != signs[:-1])) if signs.size > 1 else 0
         out['reversals_per_s'].append(flips / span2 if span2 > 0 else None)
+        out['friction_reversals_per_s'].append(
+            friction_reversals_per_s(trace.u[last2, j], trace.khat[last2, j], span2))
+        out['effort_hf_rms'].append(_clean(effort_hf_rms(trace.u[last2, j], float(trace.dt))))
     if timing is not None:
         out['timing'] = dict(timing)
     return out

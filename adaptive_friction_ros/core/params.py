@@ -7,9 +7,8 @@ exactly these parameters (with descriptions and ranges) and refuse any other; th
 loader validates YAML files against them; ``simulate --set`` uses them to parse overrides;
 docs/PARAMETERS.md is generated from them.  Per-joint arrays broadcast a single value.
 
-The first four sections hold the closed loop's laws and models (:data:`LOOP_SECTIONS`, the
-sections of a scenario file) followed by the parameters of the running node (timing mode,
-start-up, watchdogs); the recorder has only node parameters.
+The first four sections (:data:`LOOP_SECTIONS`, a scenario file's) hold the closed loop's
+laws and models, then the running node's parameters; the recorder has only the latter.
 """
 
 from __future__ import annotations
@@ -21,7 +20,8 @@ from typing import Any, Mapping
 from adaptive_friction_ros.core.node_params import (CONTROLLER_NODE, ESTIMATOR_NODE,
                                                     PLANT_NODE, RECORDER, REFERENCE_NODE)
 from adaptive_friction_ros.core.paramspec import ParameterError, ParamSpec, validate_value
-from adaptive_friction_ros.core.sensor_params import SENSOR
+from adaptive_friction_ros.core.sensor_params import (check_sensor_rules, CONTROLLER_SENSOR,
+                                                      ESTIMATOR_SENSOR, SENSOR)
 
 __all__ = [
     'ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
@@ -140,14 +140,13 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('coupled', 'bool', True,
               "lyapunov, two_link: use the coupled form z' = D S (a0 - M^-1 S khat); false = "
               'naive per-joint scalar law (biased, for comparison).'),
-    ParamSpec('stuck_learning', 'str', 'raise_only',
-              'lyapunov: the update while a joint is stuck, with the intent sign: raise_only = '
-              'only upwards (sticking proves kc >= |held effort|, never less), which keeps '
-              'khat from dipping at reversals when the command lags the state (realtime, '
-              'hardware) and is bit-identical to both on the single-mass paper scenarios in '
-              'lockstep; both = EQUATIONS.md section 2 literally (khat moves towards the held '
-              'effort either way).',
-              choices=('both', 'raise_only')),
+    ParamSpec('stuck_learning', 'str', 'raise_only', 'lyapunov: the update while a joint is '
+              'stuck, with the intent sign: raise_only = only upwards (sticking proves kc >= '
+              '|held effort|, never less), which keeps khat from dipping at reversals when the '
+              'command lags the state (realtime, hardware) and is bit-identical to both on the '
+              'single-mass paper scenarios in lockstep; both = EQUATIONS.md section 2 literally '
+              '(khat moves towards the held effort either way); hold = no learning at rest '
+              '(with v_eps: inside the dead zone).', choices=('both', 'raise_only', 'hold')),
     ParamSpec('khat_initial', 'float[]', [0.0], 'Initial (fixed: constant) estimate per joint.',
               0.0, 1e9, per_joint=True),
     ParamSpec('khat_max', 'float[]', [1e4],
@@ -182,7 +181,7 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('gradient_gain', 'float', 100.0,
               "gradient: adaptation gain gamma in khat' = -gamma s E.", 0.0, 1e6,
               positive=True),
-)
+) + ESTIMATOR_SENSOR
 
 CONTROLLER: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY, _SIGN, _LAMBDA,
@@ -201,7 +200,7 @@ CONTROLLER: tuple[ParamSpec, ...] = (
               0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('compensate', 'bool', True, 'Add the friction feed-forward khat s.'),
     _COMMAND_LIMIT,
-)
+) + CONTROLLER_SENSOR
 
 
 def _fixed(specs: tuple[ParamSpec, ...], *names: str) -> tuple[ParamSpec, ...]:
@@ -284,6 +283,7 @@ def check_section(section: str, values: Mapping[str, Any]) -> None:
     if command_joints is not None and sorted(command_joints) != sorted(values['joints']):
         raise ParameterError(f'{section}.command_joints', f'{command_joints} must name the '
                              f'joints of {section}.joints {values["joints"]}')
+    check_sensor_rules(section, values)
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:

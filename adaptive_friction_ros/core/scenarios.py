@@ -26,6 +26,7 @@ from typing import Any, Iterable, Mapping
 from adaptive_friction_ros.core.params import (
     check_section, LOOP_SECTIONS, ParameterError, ParamSpec, parse_override, SECTIONS,
     spec_for, validate_section, validate_value)
+from adaptive_friction_ros.core.sensor_params import check_sensor_consistency
 from adaptive_friction_ros.core.timebase import period_ns
 import yaml
 
@@ -198,6 +199,7 @@ def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
                                      f'{est[key]:g} differs from controller.{key} '
                                      f'{ctl[key]:g}; the {est["law"]} law needs the '
                                      "controller's")
+    check_sensor_consistency(params['estimator'], params['controller'])
 
 
 def _graph_joints(raw: Mapping[str, Mapping[str, Any]]) -> list[str]:

@@ -16,10 +16,11 @@ import yaml
 
 KEYS = {'scenario', 'source', 'mode', 'duration_s', 'dt_s', 'joints', 'rms_error',
         'rms_error_second_half', 'max_abs_error_last_period', 'steady_state_error',
-        'khat_final', 'kc_final', 'khat_settling_time_s', 'effort_rms', 'reversals_per_s'}
+        'khat_final', 'kc_final', 'khat_settling_time_s', 'effort_rms', 'reversals_per_s',
+        'friction_reversals_per_s', 'effort_hf_rms'}
 DESIGN_NAMES = ['fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c',
                 'fig4e', 'fig5', 'fig5_nocomp', 'fig5_fast', 'fig6', 'fig6_gradient', 'fig8',
-                'fig8_gradient']
+                'fig8_gradient', 'fig3a_encoder', 'fig3e_noisy']
 
 
 def _env() -> dict[str, str]:

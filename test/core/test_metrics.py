@@ -13,7 +13,8 @@ import pytest
 
 KEYS = {'scenario', 'source', 'mode', 'duration_s', 'dt_s', 'joints', 'rms_error',
         'rms_error_second_half', 'max_abs_error_last_period', 'steady_state_error',
-        'khat_final', 'kc_final', 'khat_settling_time_s', 'effort_rms', 'reversals_per_s'}
+        'khat_final', 'kc_final', 'khat_settling_time_s', 'effort_rms', 'reversals_per_s',
+        'friction_reversals_per_s', 'effort_hf_rms'}
 PER_JOINT = KEYS - {'scenario', 'source', 'mode', 'duration_s', 'dt_s', 'joints'}
 
 

@@ -36,10 +36,12 @@ COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
     ('fig5', 1.0, ()),    # two-link arm, coupled estimator, computed torque
     ('fig6', 2.0, ()),    # periodic adaptive law (needs /reference), kc(t)
     ('fig8', 2.0, ()),    # state-periodic law (memory over position), kc(x)
+    ('fig3e_noisy', 1.0, ()),   # sensor model on: seeded velocity noise, dead zones
     # the same nodes composed in one process, on each executor
     ('fig3e', 3.0, ('--compose',)),
     ('fig5', 1.0, ('--compose', '--executor', 'single')),
     ('fig8', 2.0, ('--compose',)),
+    ('fig3a_encoder', 1.0, ('--compose',)),   # encoder counts, difference velocity
 ])
 def test_lockstep_equals_simulate(launcher, tmp_path, name, duration, graph):
     out = tmp_path / 'out'

@@ -1,0 +1,57 @@
+"""
+The chatter metrics of metrics.json on signals worked out by hand.
+
+``friction_reversals_per_s``: steps whose command changes by more than khat;
+``effort_hf_rms``: the RMS of the command's content above 50 Hz (a sine's RMS is its
+amplitude / sqrt 2, so a 10 Hz and a 200 Hz sine tell the cut apart).
+"""
+
+from __future__ import annotations
+
+import math
+
+from adaptive_friction_ros.core.metrics import (CHATTER_HZ, compute_metrics, effort_hf_rms,
+                                                friction_reversals_per_s)
+from adaptive_friction_ros.core.trace import Trace
+import numpy as np
+import pytest
+
+
+def test_reversals_count_command_changes_larger_than_khat():
+    khat = np.full(6, 10.0)
+    # changes: +25 (a reversal: 2 khat), -1, +10 (= khat: not more), -25, +11
+    u = np.array([-12.0, 13.0, 12.0, 22.0, -3.0, 8.0])
+    assert friction_reversals_per_s(u, khat, 0.5) == pytest.approx(3 / 0.5)
+    assert friction_reversals_per_s(u, -khat, 0.5) == pytest.approx(3 / 0.5)   # |khat|
+    assert friction_reversals_per_s(u[:1], khat[:1], 0.5) is None
+    assert friction_reversals_per_s(u, khat, 0.0) is None
+
+
+def test_hf_rms_keeps_only_what_is_above_the_cut():
+    dt = 1e-3
+    t = np.arange(2000) * dt
+    low, high = 4.0 * np.sin(2 * np.pi * 10.0 * t), 3.0 * np.sin(2 * np.pi * 200.0 * t)
+    assert CHATTER_HZ == 50.0
+    assert effort_hf_rms(7.0 + low + high, dt) == pytest.approx(3.0 / math.sqrt(2), rel=1e-9)
+    assert effort_hf_rms(7.0 + low, dt) == pytest.approx(0.0, abs=1e-9)
+    both = effort_hf_rms(low + high, dt, above_hz=5.0)
+    assert both == pytest.approx(5.0 / math.sqrt(2), rel=1e-9)     # sqrt(4^2 + 3^2) / sqrt 2
+    # the Nyquist bin (500 Hz at 1 ms) has no twin: an alternating +-1 has RMS 1
+    assert effort_hf_rms(np.where(np.arange(2000) % 2, 1.0, -1.0), dt) == pytest.approx(1.0)
+    assert effort_hf_rms(np.ones(1), dt) is None and effort_hf_rms(low, 0.0) is None
+
+
+def test_metrics_json_has_them_over_the_last_two_seconds():
+    dt = 1e-3
+    t = np.arange(4000) * dt
+    n = t.size
+    # the first 2 s chatter (+-60 every step), the last 2 s only a 200 Hz ripple of 3 N
+    u = np.where(t < 2.0, np.where(np.arange(n) % 2, 60.0, -60.0),
+                 3.0 * np.sin(2 * np.pi * 200.0 * t))[:, None]
+    zeros = np.zeros((n, 1))
+    tr = Trace(scenario='synthetic', joints=['j'], dt=dt, t=t, x=zeros, v=zeros, xd=zeros,
+               vd=zeros, ad=zeros, khat=np.full((n, 1), 50.0), kc=np.full((n, 1), 50.0), u=u,
+               meta={})
+    m = compute_metrics(tr, source='offline', mode='offline')
+    assert m['friction_reversals_per_s'] == [0.0]
+    assert m['effort_hf_rms'][0] == pytest.approx(3.0 / math.sqrt(2), rel=1e-6)
