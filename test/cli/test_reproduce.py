@@ -7,7 +7,7 @@ from pathlib import Path
 import subprocess
 import sys
 
-from adaptive_friction_ros import reproduction
+from adaptive_friction_ros import claims, reproduction
 from afr_testing import offline_run, REPO_ROOT
 import pytest
 
@@ -51,7 +51,7 @@ def test_a_failing_claim_is_reported_as_not_reproduced():
     runs = reproduction.run_scenarios(['fig4c'])
     # fig4c is judged by the "stays stuck" claim; hold it to the tracking claim instead
     claim = reproduction.Claim('test', 'tracks', '', '', ('fig4c',),
-                               reproduction._tracking('fig4c', 0.4))
+                               claims._tracking('fig4c', 0.4))
     (_, finding), = reproduction.judge(runs, [claim])
     assert finding.passed is False
     assert reproduction.verdict(finding) == 'NOT reproduced'
