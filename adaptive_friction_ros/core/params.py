@@ -288,7 +288,9 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     try:
         value = yaml.safe_load(rhs) if rhs.strip() else ''
     except yaml.YAMLError as exc:
-        raise ParameterError(lhs, f'cannot parse {rhs!r}: {exc}') from None
+        # one line, like every error a command-line tool prints
+        raise ParameterError(lhs, f'cannot parse {rhs!r}: {" ".join(str(exc).split())}') \
+            from None
     if spec.kind == 'str' and not isinstance(value, str):
         value = str(rhs).strip()
     if spec.kind == 'float' and isinstance(value, str):
