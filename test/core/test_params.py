@@ -243,7 +243,8 @@ def test_check_section_plain_state_table_needs_a_range():
 
 def test_parse_override_syntax_errors():
     usage = 'expected node.param=value, e.g. estimator.k=100'
-    for text in ('estimator.k', 'k=1', 'k=1.5', 'k=estimator.k', '', '=1', 'estimator.k 1'):
+    for text in ('estimator.k', 'k=1', 'k=1.5', 'k=estimator.k', 'k=a.b=c', '', '=1',
+                 'estimator.k 1'):
         err = _refused(f'{text}: {usage}', parse_override, text)
         assert err.key == text
     _refused('robot: unknown section; known: plant, reference, estimator, controller, '

@@ -51,6 +51,8 @@ def test_from_rows_copies_its_inputs_and_converts_the_step():
     assert trace.dt == 1.0 and type(trace.dt) is float
     assert trace.meta == meta and trace.meta is not meta
     assert trace.t.dtype == float
+    for name in FIELDS:
+        assert getattr(trace, name).dtype == float, name
     # a single joint's scalars become one column
     assert trace.x.shape == (2, 1) and trace.u.shape == (2, 1)
     np.testing.assert_array_equal(trace.u[:, 0], [7.0, 8.0])
@@ -103,6 +105,10 @@ def test_window_is_half_open_with_a_picosecond_tolerance():
     assert trace.window(0.0, 1.0).tolist() == [True] + [False] * 9
     assert not trace.window(2.5, 2.5).any()
     assert trace.window(2.0).dtype == bool
+    # exactly 1 ps early: in from t0, out before t1
+    edge = _at([2.0 - 1e-12, 3.0 - 1e-12])
+    assert edge.window(2.0).tolist() == [True, True]
+    assert edge.window(0.0, 3.0).tolist() == [True, False]
 
 
 def test_window_on_accumulated_sample_times():
@@ -144,3 +150,12 @@ def test_load_reads_back_what_save_wrote(tmp_path):
     (tmp_path / 'run.npz').unlink()
     assert back.x.sum() == trace.x.sum()
     assert Trace.load(trace.save(tmp_path / 'p.npz')).scenario == 'fig9'
+
+
+def test_load_never_unpickles(tmp_path):
+    # a file whose header is a pickled object: refused, not executed
+    path = tmp_path / 'hostile.npz'
+    arrays = {name: np.zeros((1, 1)) for name in FIELDS}
+    np.savez(path, t=np.zeros(1), header=np.array([{'scenario': 's'}], dtype=object), **arrays)
+    with pytest.raises(ValueError, match='allow_pickle=False'):
+        Trace.load(path)
