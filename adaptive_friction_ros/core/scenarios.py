@@ -172,18 +172,13 @@ def _check_required(raw: Mapping[str, dict[str, Any]]) -> None:
 
 
 def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
-    """Cross-parameter rules the core objects would otherwise reject at construction."""
-    for section in ('plant', 'estimator', 'controller'):
-        values = params[section]
-        if values['model'] == 'two_link' and len(values['joints']) != 2:
-            raise ParameterError(f'{section}.model',
-                                 f'two_link needs exactly 2 joints, got {len(values["joints"])}')
+    """
+    Cross-section rules the core objects would otherwise reject at construction.
+
+    The rules within one section (two_link joints, the state table's range) are
+    :func:`check_section`'s, applied to each section before.
+    """
     est = params['estimator']
-    if est['law'] == 'state_periodic' and est['position_period'] <= 0.0 \
-            and est['position_max'] <= est['position_min']:
-        raise ParameterError('estimator.position_max',
-                             f'{est["position_max"]:g} must be above position_min '
-                             f'{est["position_min"]:g}')
     # the section-4 laws learn in the direction the sliding-surface controller compensates
     # in (its intent sign at rest): they need that controller, with its alpha, lambda and mass
     if est['law'] in ('periodic', 'state_periodic', 'gradient'):
