@@ -62,13 +62,13 @@ def _refused(tmp_path: Path, data, message: str, *args, **kwargs) -> None:
 
 def test_scenario_step_and_step_count():
     s = Scenario(name='x', description='', duration=1e6, dt_ns=1_000_000,
-                 params={'plant': {'joints': ['a', 'b']}})
+                 params={'plant': {'joints': ['b', 'a']}, 'controller': {'joints': ['a', 'b']}})
     assert s.dt == 0.001 and s.steps == 1_000_000_000 and s.path is None
     # 2.9 steps round to 3
     assert Scenario('x', '', 0.0029, 1_000_000, {}).steps == 3
-    assert s.joints == ['a', 'b']
+    assert s.joints == ['a', 'b']                  # the graph's order: the controller's
     s.joints.append('c')                           # a copy
-    assert s.params['plant']['joints'] == ['a', 'b']
+    assert s.params['controller']['joints'] == ['a', 'b']
 
 
 # -- defaults --------------------------------------------------------------------------------
@@ -118,14 +118,21 @@ def test_every_section_gets_the_plants_joints(tmp_path):
     assert s.params['plant']['kc'] == [50.0, 50.0]             # broadcast to both joints
 
 
-def test_a_sections_joints_must_be_the_plants_in_the_same_order(tmp_path):
-    # joints are matched by position: the same names in another order are refused
-    _refused(tmp_path, _data(plant={'joints': ['a', 'b']}, reference={'joints': ['b', 'a']}),
-             "hand.yaml: reference.joints: ['b', 'a'] differ from plant.joints ['a', 'b']")
-    _refused(tmp_path, _data(controller={'joints': ['other']}),
-             "hand.yaml: controller.joints: ['other'] differ from plant.joints ['joint1']")
+def test_sections_share_the_graphs_joints_and_only_the_plant_may_reorder_them(tmp_path):
+    # the graph's order is the controller's; other nodes must list it in that order
+    _refused(tmp_path, _data(controller={'joints': ['a', 'b']},
+                             reference={'joints': ['b', 'a']}),
+             "hand.yaml: reference.joints: ['b', 'a'] differ from the graph's joints ['a', 'b']")
+    _refused(tmp_path, _data(plant={'joints': ['joint1']}, controller={'joints': ['other']}),
+             "hand.yaml: plant.joints: ['joint1'] must be the joints ['other'] of the other "
+             'nodes, in any order')
     _refused(tmp_path, _data(plant={'joints': ['a', 'a']}),
              'hand.yaml: plant.joints: joint names must be unique')
+    # the plant in another order: its commands come in the controller's
+    scn = _load(tmp_path, _data(plant={'joints': ['b', 'a']}, controller={'joints': ['a', 'b']}))
+    assert scn.joints == ['a', 'b'] and scn.params['plant']['joints'] == ['b', 'a']
+    assert scn.params['plant']['command_joints'] == ['a', 'b']
+    assert scn.params['estimator']['joints'] == scn.params['reference']['joints'] == ['a', 'b']
 
 
 def test_section_rules_are_applied(tmp_path):
@@ -236,7 +243,8 @@ def test_empty_sections_are_no_parameters(tmp_path):
 def test_unknown_parameters_are_refused_naming_the_file(tmp_path):
     path = _write(tmp_path, _data(plant={'foo': 1.0}))
     with pytest.raises(ScenarioError, match=f'^{re.escape(str(path))}: plant.foo: unknown '
-                                            'parameter; known: joints, rate_hz, model, '):
+                                            'parameter; known: joints, command_joints, '
+                                            'rate_hz, model, '):
         load_scenario(path)
     # a recorder section is checked for its names, its values are the recorder's
     path = _write(tmp_path, _data(recorder={'bogus': 1}))
