@@ -114,7 +114,7 @@ def scenario_file(name: str) -> Path:
 def _read_yaml(path: Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ScenarioError(f'{path}: cannot read: {first}') from None
     if not isinstance(data, dict):
@@ -256,15 +256,19 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
     try:
         _check_required(raw)
         for item in overrides:
-            section, key, value = parse_override(item)
+            try:
+                section, key, value = parse_override(item)
+            except ParameterError as exc:       # it names no key of the files
+                raise ScenarioError(f'override: {exc}') from None
             if section not in sections:
-                raise ParameterError(f'{section}.{key}', 'not a parameter of a scenario; '
-                                     f'sections: {", ".join(sections)}')
+                raise ScenarioError(f'override: {section}.{key}: not a parameter of a '
+                                    f'scenario; sections: {", ".join(sections)}')
             raw[section][key] = value
             origin[(section, key)] = None
         if dt is not None:
             if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
-                raise ParameterError('dt', f'must be a positive number of seconds, got {dt!r}')
+                raise ScenarioError(f'override: dt: must be a positive number of seconds, got '
+                                    f'{dt!r}')
             for section in sections:
                 raw[section]['rate_hz'] = 1.0 / dt
                 origin[(section, 'rate_hz')] = None

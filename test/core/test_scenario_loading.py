@@ -414,7 +414,8 @@ def test_dt_sets_every_nodes_rate(tmp_path):
 @pytest.mark.parametrize('dt,shown', [(0.0, '0.0'), (-1e-3, '-0.001'), (float('nan'), 'nan'),
                                       (float('inf'), 'inf'), ('0.001', "'0.001'")])
 def test_a_bad_dt_is_refused(tmp_path, dt, shown):
-    with pytest.raises(ScenarioError, match=f': dt: must be a positive number of seconds, got '
+    with pytest.raises(ScenarioError, match=f'^override: dt: must be a positive number of '
+                                            f'seconds, got '
                                             f'{re.escape(shown)}$'):
         _load(tmp_path, None, dt=dt)
 
@@ -502,3 +503,21 @@ def test_no_scenario_found_anywhere(tmp_path, monkeypatch):
     with pytest.raises(ScenarioError,
                        match=r"^unknown scenario 'fig3a'; known scenarios: \(none found\)$"):
         load_scenario('fig3a')
+
+
+@pytest.mark.parametrize('override, start', [
+    ('estimator.k=[1, 2', "override: estimator.k: cannot parse '[1, 2'"),
+    ('estimator.foo=1', 'override: estimator.foo: unknown parameter; known: joints'),
+    ('estimator.k', 'override: estimator.k: expected node.param=value'),
+])
+def test_errors_of_overrides_name_the_override_not_the_file(tmp_path, override, start):
+    with pytest.raises(ScenarioError, match=f'^{re.escape(start)}'):
+        _load(tmp_path, None, [override])
+
+
+def test_a_file_that_is_not_utf8_is_one_line(tmp_path):
+    path = tmp_path / 'latin1.yaml'
+    path.write_bytes('plant: {ros__parameters: {kc: [5\xe9]}}\n'.encode('latin-1'))
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(path))}: cannot read: 'utf-8' "
+                                            'codec'):
+        load_scenario(path)
