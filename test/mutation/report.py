@@ -97,6 +97,14 @@ def main(argv: list[str] | None = None) -> int:
         module_score = 100.0 * c['killed'] / module_judged if module_judged else 100.0
         lines.append(f'| {module} | {c["killed"]} | {c["survived"]} ({accepted}) | '
                      f'{c["no tests"]} | {other} | {module_score:.1f} % |')
+    # a review whose mutant is no longer a survivor (killed since, or renamed by a change of
+    # its function) says nothing any more: list it, so it is moved or dropped
+    stale = sorted(n for n in reviews if status.get(n) not in COUNTED - KILLED)
+    if stale:
+        lines += ['', f'## Stale reviews ({len(stale)})', '',
+                  'Reviewed in test/mutation/reviewed/ but not a survivor of this run '
+                  '(killed, or renamed when its function changed): check and update.', '']
+        lines += [f'- {n} ({status.get(n, "no such mutant")}): {reviews[n][1]}' for n in stale]
     lines += ['', '## Survivors', '']
     for name in survivors:
         why = reviews.get(name)
@@ -107,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     opts.out.mkdir(parents=True, exist_ok=True)
     (opts.out / 'REPORT.md').write_text('\n'.join(lines) + '\n')
     print(f'mutation score {100.0 * score:.1f} % ({counts["killed"]}/{judged}), '
-          f'{len(survivors)} survivors: {opts.out / "REPORT.md"}')
+          f'{len(survivors)} survivors, {len(stale)} stale reviews: {opts.out / "REPORT.md"}')
     return 0
 
 
