@@ -157,18 +157,16 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('gain_P', 'float', 100.0,
               'periodic, state_periodic: learning gain P (keep P dt small).', 0.0, 1e6,
               positive=True),
-    ParamSpec('memory_filter', 'bool', False,
-              'periodic: smooth the memory with a [1/4 1/2 1/4] filter (needed for large P dt, '
-              'and for long runs: it damps the cell-to-cell errors E cannot see, which the '
-              'plain law lets drift; fig6 over 300 s: RMS e [285, 300] 3e-6 with, 2.5e-2 '
-              'without).'),
-    ParamSpec('memory_projection', 'bool', False,
-              'periodic, state_periodic: clip the stored estimate to [0, khat_max]. Off (the '
-              'default) is the exact law of EQUATIONS.md section 4, whose Delta V argument '
-              'needs the exact update (khat may dip below 0 at reversals). On bounds a '
-              'drifting memory in long runs without memory_filter (fig6 over 300 s: RMS e '
-              '[285, 300] 9e-4 vs 2.5e-2) at a cost in short ones (fig6 RMS e [15, 30] 1.8e-4 '
-              'vs 1.5e-4).'),
+    ParamSpec('memory_filter', 'bool', False, 'periodic: smooth the memory with a [1/4 1/2 '
+              '1/4] filter (needed for large P dt, and for long runs: it damps the cell-to-cell '
+              'errors E cannot see, which the plain law lets drift; fig6 over 300 s: RMS e '
+              '[285, 300] 3e-6 with, 2.5e-2 without).'),
+    ParamSpec('memory_projection', 'bool', False, 'periodic, state_periodic: clip the stored '
+              'estimate to [0, khat_max]. Off (the default) is the exact law of EQUATIONS.md '
+              'section 4, whose Delta V argument needs the exact update (khat may dip below 0 '
+              'at reversals). On bounds a drifting memory in long runs without memory_filter '
+              '(fig6 over 300 s: RMS e [285, 300] 9e-4 vs 2.5e-2) at a cost in short ones (fig6 '
+              'RMS e [15, 30] 1.8e-4 vs 1.5e-4).'),
     ParamSpec('cell_size', 'float', 0.005, 'state_periodic: width of a position cell, m.',
               0.0, 1e3, positive=True),
     ParamSpec('position_period', 'float', 1.0,
