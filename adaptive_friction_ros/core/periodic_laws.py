@@ -220,6 +220,9 @@ class StatePeriodicLaw(_MemoryLaw):
         if span <= 0.0:
             raise ValueError('estimator.position_max must be above position_min')
         size = max(1, int(math.ceil(span / self.cell)))
+        # a span that is not a whole number of cells ends in a shorter cell, which a move can
+        # cross on top of the |dx| / cell_size + 1 whole ones
+        self._short = 1 if span - (size - 1) * self.cell < (1.0 - 1e-9) * self.cell else 0
         if hasattr(self, '_table') and len(self._table[0]) != size:
             self._allocate(size, self.khat)
         self._size = size
@@ -260,7 +263,7 @@ class StatePeriodicLaw(_MemoryLaw):
         if self.spatial_period <= 0.0 and (c - prev) * dx < 0.0:
             return 1            # clamped at an end of the plain table
         # a boundary rounding can make a tiny move look like a whole turn: bound by |dx|
-        return min(ahead, int(abs(dx) / self.cell) + 1)
+        return min(ahead, int(abs(dx) / self.cell) + 1 + self._short)
 
     def update(self, *, t, dt, x, v, u, ref):  # noqa: D102
         signs, errors = self._signed_errors(x, v, ref, u)
