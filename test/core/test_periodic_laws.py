@@ -212,7 +212,7 @@ def test_projection_clips_the_estimate_between_grid_points():
 
 def test_periodic_law_holds_an_update_that_would_saturate_the_command():
     """
-    d = 100 from R = 0 with a push of 5: the command would be 100 + 5 > 100 = effort_limit.
+    An increment of 100 from R = 0 with a push of 5 would command 105 > 100 = effort_limit.
 
     The law holds (khat = R = 0, held) instead; with a limit of 200 it learns (khat = 100).
     """
@@ -368,7 +368,7 @@ def test_state_law_after_a_retune_that_re_maps_the_table():
 
 
 def test_state_law_holds_an_update_that_would_saturate_the_command():
-    """d = 100 from 0 with a push of 5: 105 > 100 holds; the update's own sign counts."""
+    """An increment of 100 from 0 with a push of 5 would command 105 > 100: held."""
     est = _state_law(effort_limit=[100.0])
     assert _at(est, 0.35, 100.0, push=5.0) == 0.0
     assert est.held == [True] and est.memory[0][3] == 0.0
