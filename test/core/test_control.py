@@ -14,6 +14,11 @@ def _ctrl(n=1, **values):
     return make_controller(validate_section('controller', values))
 
 
+def test_a_new_controller_has_no_direction_and_is_not_saturated():
+    c = _ctrl(n=2, law='sliding_surface')
+    assert c.direction == [0.0, 0.0] and c.saturated is False
+
+
 def test_feedback_linearization_formula_and_signs():
     c = _ctrl(g1=[200.0], g2=[20.0])
     assert isinstance(c, FeedbackLinearization)

@@ -124,3 +124,12 @@ def test_chord_of_a_huge_slow_down_is_finite_and_exact(name, k, mu):
                   for s in (s0, s1)]
         assert chord == pytest.approx((values[1] - values[0]) / (s1 - s0), rel=1e-9)
         assert g.chord(s1, s0) == pytest.approx(chord, rel=1e-12)
+
+
+def test_error_messages_and_repr():
+    with pytest.raises(ValueError, match=r"^unknown shape 'cubic'; known: power, exponential, "
+                                         r"log_sigmoid$"):
+        make_shaping('cubic', 1.0, 1.0)
+    with pytest.raises(ValueError, match=r'^power: k and mu must be > 0, got k=0\.0, mu=1\.0$'):
+        make_shaping('power', 0.0, 1.0)
+    assert repr(make_shaping('log_sigmoid', 270.0, 0.5)) == 'LogSigmoidShaping(k=270, mu=0.5)'
