@@ -68,7 +68,7 @@ def test_held_steps_leave_the_estimate_as_it_is():
 
 def test_per_joint_arm_form_uses_the_joint_torque_with_unit_inertia():
     """
-    coupled = false on the arm: z' = g' (tau_i - V_i - G_i - khat_i s_i) s_i per joint.
+    With coupled = false on the arm: z' = g' (tau_i - V_i - G_i - khat_i s_i) s_i per joint.
 
     The naive law of EQUATIONS.md section 3 (it ignores M^-1): the scalar recursion with
     m = 1 and the drive tau - V - G of the joint.

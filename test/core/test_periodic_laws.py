@@ -367,6 +367,21 @@ def test_state_law_after_a_retune_that_re_maps_the_table():
                                           rel=1e-12, abs=1e-12)
 
 
+def test_a_re_mapped_table_with_a_short_cell_steps_one_cell_more():
+    """
+    Cells of 0.3 over a span of 1 (the last 0.1 wide): |dx| / cell + 2 cells at most.
+
+    x = 0.05 is cell 0 of [0, 1] and cell 3 of [-0.9, 0.1]: dx = 0 after the retune bounds
+    the crossing to 2, so only cell 2 is crossed, with (1 + 5) / 2.
+    """
+    est = _state_law(position_period=0.0, position_min=0.0, position_max=1.0, cell_size=0.3)
+    _at(est, 0.05, 1.0)
+    est.retune(_params(law='state_periodic', position_period=0.0, cell_size=0.3,
+                       position_min=-0.9, position_max=0.1))
+    assert _at(est, 0.05, 5.0) == pytest.approx(5.0, rel=1e-12)
+    assert est.memory[0] == pytest.approx([1.0, 0.0, 3.0, 5.0], rel=1e-9, abs=1e-12)
+
+
 def test_state_law_holds_an_update_that_would_saturate_the_command():
     """An increment of 100 from 0 with a push of 5 would command 105 > 100: held."""
     est = _state_law(effort_limit=[100.0])

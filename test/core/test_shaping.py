@@ -127,8 +127,8 @@ def test_chord_of_a_huge_slow_down_is_finite_and_exact(name, k, mu):
 
 
 def test_error_messages_and_repr():
-    with pytest.raises(ValueError, match=r"^unknown shape 'cubic'; known: power, exponential, "
-                                         r"log_sigmoid$"):
+    with pytest.raises(ValueError, match="^unknown shape 'cubic'; known: power, exponential, "
+                                         'log_sigmoid$'):
         make_shaping('cubic', 1.0, 1.0)
     with pytest.raises(ValueError, match=r'^power: k and mu must be > 0, got k=0\.0, mu=1\.0$'):
         make_shaping('power', 0.0, 1.0)

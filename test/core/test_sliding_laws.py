@@ -74,7 +74,7 @@ def test_no_direction_at_rest_checks_nothing():
 
 
 def test_gradient_law_without_a_step_does_not_hold():
-    """dt = 0: nothing is integrated, so nothing is held, even with a saturating push."""
+    """With dt = 0 nothing is integrated, so nothing is held, even with a saturating push."""
     est = _law(effort_limit=[50.0], khat_initial=[3.0])
     # at rest below xd = 10: push = -alpha lambda (x - xd) = 1000 > 50
     assert _update(est, 0.0, 0.0, (10.0, 0.0, 0.0), dt=0.0) == [3.0]
