@@ -5,12 +5,10 @@ Each node section (``plant``, ``reference``, ``estimator``, ``controller``, ``re
 a tuple of :class:`~adaptive_friction_ros.core.paramspec.ParamSpec`.  The ROS nodes declare
 exactly these parameters (with descriptions and ranges) and refuse any other; the scenario
 loader validates YAML files against them; ``simulate --set`` uses them to parse overrides;
-docs/PARAMETERS.md is generated from them.  Per-joint parameters are arrays with one entry
-per joint; a single value is broadcast to every joint when a section is validated.
+docs/PARAMETERS.md is generated from them.  Per-joint arrays broadcast a single value.
 
-The first four sections hold the closed loop's laws and models (:data:`LOOP_SECTIONS`, the
-sections of a scenario file) followed by the parameters of the running node (timing mode,
-start-up, watchdogs); the recorder has only node parameters.
+The first four sections (:data:`LOOP_SECTIONS`, a scenario file's) hold the closed loop's
+laws and models, then the running node's parameters; the recorder has only the latter.
 """
 
 from __future__ import annotations
@@ -22,6 +20,8 @@ from typing import Any, Mapping
 from adaptive_friction_ros.core.node_params import (CONTROLLER_NODE, ESTIMATOR_NODE,
                                                     PLANT_NODE, RECORDER, REFERENCE_NODE)
 from adaptive_friction_ros.core.paramspec import ParameterError, ParamSpec, validate_value
+from adaptive_friction_ros.core.sensor_params import (check_sensor_rules, CONTROLLER_SENSOR,
+                                                      ESTIMATOR_SENSOR, SENSOR)
 
 __all__ = [
     'ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
@@ -53,8 +53,12 @@ _LAMBDA = ParamSpec('lambda', 'float', 10.0,
                     'Sliding-surface slope lambda in E = e_v + lambda e_x, 1/s.', 0.0, 1e4,
                     positive=True)
 
+_COMMAND_JOINTS = ParamSpec('command_joints', 'str[]', _JOINTS.default, "effort_commands' "
+                            "joint order (the controller's `joints`); `joints` in any order. "
+                            'Default: `joints`.', read_only=True)
+
 PLANT: tuple[ParamSpec, ...] = (
-    _JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY,
+    _JOINTS, _COMMAND_JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY,
     ParamSpec('kc', 'float[]', [50.0], 'True Coulomb friction level kc per joint, N (N m).',
               0.0, 1e6, per_joint=True),
     ParamSpec('friction_law', 'str', 'constant',
@@ -90,7 +94,7 @@ PLANT: tuple[ParamSpec, ...] = (
               'Integration substeps per step for the arm and the varying-friction laws '
               '(midpoint rule, second order in kc(t) and kc(x); the constant-kc single mass '
               'is integrated in closed form).', 1, 10000),
-)
+) + SENSOR
 
 REFERENCE: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE,
@@ -136,14 +140,13 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('coupled', 'bool', True,
               "lyapunov, two_link: use the coupled form z' = D S (a0 - M^-1 S khat); false = "
               'naive per-joint scalar law (biased, for comparison).'),
-    ParamSpec('stuck_learning', 'str', 'raise_only',
-              'lyapunov: the update while a joint is stuck, with the intent sign: raise_only = '
-              'only upwards (sticking proves kc >= |held effort|, never less), which keeps '
-              'khat from dipping at reversals when the command lags the state (realtime, '
-              'hardware) and is bit-identical to both on the single-mass paper scenarios in '
-              'lockstep; both = EQUATIONS.md section 2 literally (khat moves towards the held '
-              'effort either way).',
-              choices=('both', 'raise_only')),
+    ParamSpec('stuck_learning', 'str', 'raise_only', 'lyapunov: the update while a joint is '
+              'stuck, with the intent sign: raise_only = only upwards (sticking proves kc >= '
+              '|held effort|, never less), which keeps khat from dipping at reversals when the '
+              'command lags the state (realtime, hardware) and is bit-identical to both on the '
+              'single-mass paper scenarios in lockstep; both = EQUATIONS.md section 2 literally '
+              '(khat moves towards the held effort either way); hold = no learning at rest '
+              '(with v_eps: inside the dead zone).', choices=('both', 'raise_only', 'hold')),
     ParamSpec('khat_initial', 'float[]', [0.0], 'Initial (fixed: constant) estimate per joint.',
               0.0, 1e9, per_joint=True),
     ParamSpec('khat_max', 'float[]', [1e4],
@@ -178,7 +181,7 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('gradient_gain', 'float', 100.0,
               "gradient: adaptation gain gamma in khat' = -gamma s E.", 0.0, 1e6,
               positive=True),
-)
+) + ESTIMATOR_SENSOR
 
 CONTROLLER: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY, _SIGN, _LAMBDA,
@@ -197,7 +200,7 @@ CONTROLLER: tuple[ParamSpec, ...] = (
               0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('compensate', 'bool', True, 'Add the friction feed-forward khat s.'),
     _COMMAND_LIMIT,
-)
+) + CONTROLLER_SENSOR
 
 
 def _fixed(specs: tuple[ParamSpec, ...], *names: str) -> tuple[ParamSpec, ...]:
@@ -254,6 +257,8 @@ def validate_section(section: str, values: Mapping[str, Any], *,
     for spec in specs:
         raw = values.get(spec.name, spec.default)
         out[spec.name] = validate_value(spec, raw, key=f'{section}.{spec.name}', n_joints=n)
+    if 'command_joints' in names and 'command_joints' not in values:
+        out['command_joints'] = list(out['joints'])
     return out
 
 
@@ -274,6 +279,11 @@ def check_section(section: str, values: Mapping[str, Any]) -> None:
         raise ParameterError('estimator.position_max',
                              f'{values["position_max"]:g} must be above position_min '
                              f'{values["position_min"]:g}')
+    command_joints = values.get('command_joints')
+    if command_joints is not None and sorted(command_joints) != sorted(values['joints']):
+        raise ParameterError(f'{section}.command_joints', f'{command_joints} must name the '
+                             f'joints of {section}.joints {values["joints"]}')
+    check_sensor_rules(section, values)
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
@@ -288,7 +298,9 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     try:
         value = yaml.safe_load(rhs) if rhs.strip() else ''
     except yaml.YAMLError as exc:
-        raise ParameterError(lhs, f'cannot parse {rhs!r}: {exc}') from None
+        # one line, like every error a command-line tool prints
+        raise ParameterError(lhs, f'cannot parse {rhs!r}: {" ".join(str(exc).split())}') \
+            from None
     if spec.kind == 'str' and not isinstance(value, str):
         value = str(rhs).strip()
     if spec.kind == 'float' and isinstance(value, str):

@@ -26,6 +26,7 @@ from typing import Any, Iterable, Mapping
 from adaptive_friction_ros.core.params import (
     check_section, LOOP_SECTIONS, ParameterError, ParamSpec, parse_override, SECTIONS,
     spec_for, validate_section, validate_value)
+from adaptive_friction_ros.core.sensor_params import check_sensor_consistency
 from adaptive_friction_ros.core.timebase import period_ns
 import yaml
 
@@ -66,8 +67,8 @@ class Scenario:
 
     @property
     def joints(self) -> list[str]:
-        """Joint names."""
-        return list(self.params['plant']['joints'])
+        """Joint names in the graph's order (every node's; the plant may list another)."""
+        return list(self.params['controller']['joints'])
 
     @property
     def steps(self) -> int:
@@ -172,18 +173,13 @@ def _check_required(raw: Mapping[str, dict[str, Any]]) -> None:
 
 
 def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
-    """Cross-parameter rules the core objects would otherwise reject at construction."""
-    for section in ('plant', 'estimator', 'controller'):
-        values = params[section]
-        if values['model'] == 'two_link' and len(values['joints']) != 2:
-            raise ParameterError(f'{section}.model',
-                                 f'two_link needs exactly 2 joints, got {len(values["joints"])}')
+    """
+    Cross-section rules the core objects would otherwise reject at construction.
+
+    The rules within one section (two_link joints, the state table's range) are
+    :func:`check_section`'s, applied to each section before.
+    """
     est = params['estimator']
-    if est['law'] == 'state_periodic' and est['position_period'] <= 0.0 \
-            and est['position_max'] <= est['position_min']:
-        raise ParameterError('estimator.position_max',
-                             f'{est["position_max"]:g} must be above position_min '
-                             f'{est["position_min"]:g}')
     # the section-4 laws learn in the direction the sliding-surface controller compensates
     # in (its intent sign at rest): they need that controller, with its alpha, lambda and mass
     if est['law'] in ('periodic', 'state_periodic', 'gradient'):
@@ -198,6 +194,35 @@ def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
                                      f'{est[key]:g} differs from controller.{key} '
                                      f'{ctl[key]:g}; the {est["law"]} law needs the '
                                      "controller's")
+    check_sensor_consistency(params['estimator'], params['controller'])
+
+
+def _graph_joints(raw: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """
+    Return the graph's joint order: the controller's ``joints``, else the plant's.
+
+    Every array on the graph (khat, efforts, the true kc) is in this order; the plant alone
+    may list the same joints in another (its model's, and its /joint_states' order).
+    """
+    for section in ('controller', 'estimator', 'reference', 'plant'):
+        if 'joints' in raw[section]:
+            return raw[section]['joints']
+    return spec_for('plant', 'joints').default
+
+
+def _check_joints(section: str, values: Mapping[str, Any], joints: list[str]) -> None:
+    """Refuse a section whose joints are not the graph's (the plant's: in any order)."""
+    if section == 'plant':
+        if sorted(values['joints']) != sorted(joints):
+            raise ParameterError('plant.joints', f'{values["joints"]} must be the joints '
+                                 f'{joints} of the other nodes, in any order')
+        if values['command_joints'] != joints:
+            raise ParameterError('plant.command_joints',
+                                 f'{values["command_joints"]} must be the controller\'s '
+                                 f'joints {joints}, in its order')
+    elif values['joints'] != joints:
+        raise ParameterError(f'{section}.joints',
+                             f'{values["joints"]} differ from the graph\'s joints {joints}')
 
 
 def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
@@ -246,15 +271,13 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
         # the estimator's anti-windup limit is the controller's unless the file says otherwise
         raw['estimator'].setdefault('effort_limit', raw['controller'].get(
             'effort_limit', spec_for('controller', 'effort_limit').default))
-        joints = raw['plant'].get('joints', spec_for('plant', 'joints').default)
+        joints = _graph_joints(raw)
+        raw['plant'].setdefault('command_joints', joints)
         params = {}
         for section in sections:
             raw[section].setdefault('joints', joints)
             params[section] = validate_section(section, raw[section])
-            if params[section]['joints'] != params['plant']['joints']:
-                raise ParameterError(f'{section}.joints',
-                                     f'{params[section]["joints"]} differ from plant.joints '
-                                     f'{params["plant"]["joints"]}')
+            _check_joints(section, params[section], joints)
             check_section(section, params[section])
         _check_consistency(params)
         dur = duration if duration is not None else launcher.get('duration', 10.0)
