@@ -95,7 +95,8 @@ class Plant:
         kc = self.friction.kc[i]
         if v != 0.0:
             a = (u - (kc if v > 0.0 else -kc)) / m
-            if a * v >= 0.0 or -v / a > dt:
+            # same signs (no stop): a / v, since a * v underflows to 0 for a subnormal v
+            if a / v >= 0.0 or -v / a > dt:
                 return x + v * dt + 0.5 * a * dt * dt, v + a * dt
             t_stop = -v / a
             x += 0.5 * v * t_stop
@@ -148,14 +149,24 @@ class Plant:
         else:
             inertia = self.dynamics.inertia(th)
             bias = self.dynamics.bias(th, w)
+        broke: list[int] = []     # joints this test set sliding from rest
+        kept: list[int] = []      # ... and held again (each joint breaks away once at most)
         while True:
-            stuck = [i for i in range(self.n) if modes[i] == 0.0]
-            if not stuck:
+            stuck = [i for i in range(self.n) if modes[i] == 0.0 and i not in kept]
+            if not stuck and not broke:
                 return modes
             if self._arm:
                 acc = self._arm_accelerations(th, w, tau, modes, levels, terms)
             else:
                 acc = self._accelerations(th, w, tau, modes, levels)
+            # a joint broken away that would accelerate against its direction cannot slide
+            # (a coupled joint's breakaway took its load): static friction holds it again
+            wrong = [i for i in broke if acc[i] * modes[i] < 0.0]
+            if wrong:
+                modes[wrong[0]] = 0.0
+                broke.remove(wrong[0])
+                kept.append(wrong[0])
+                continue
             worst, worst_excess, worst_force = -1, 0.0, 0.0
             for i in stuck:
                 held = tau[i] - bias[i] - sum(inertia[i][j] * acc[j] for j in range(self.n))
@@ -165,6 +176,7 @@ class Plant:
             if worst < 0:
                 return modes
             modes[worst] = sgn(worst_force)
+            broke.append(worst)
 
     def _substep(self, tau: Sequence[float], t: float, h: float) -> None:
         th, w = self.x, self.v

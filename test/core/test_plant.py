@@ -192,3 +192,119 @@ def test_position_varying_friction_converges_at_second_order():
     ratios = [a / b for a, b in zip(errors, errors[1:])]
     assert all(3.5 < r < 4.5 for r in ratios), (errors, ratios)
     assert abs(errors[-1]) < 2e-5
+
+
+def test_breakaway_below_one_newton_uses_the_sign_of_the_effort():
+    """kc = 0.25, u = +-0.75: a = (u - kc sgn u) / m = +-0.5, from rest."""
+    for u in (0.75, -0.75):
+        plant = _plant(kc=0.25)
+        plant.step([u], DT_NS)
+        assert plant.v[0] == pytest.approx(math.copysign(0.5, u) * DT, rel=1e-12)
+        assert plant.x[0] == pytest.approx(math.copysign(0.25, u) * DT * DT, rel=1e-12)
+
+
+def test_a_stop_that_falls_on_the_end_of_the_step_leaves_the_mass_exactly_at_rest():
+    """-v0 / a == dt in floating point: the step ends at the stop, v is +0.0 (not a residue)."""
+    kc, u = 0.02, -0.03                    # |u| > kc: the stick/slip test would slide back
+    a = (u - kc) / 1.0
+    v0 = math.nextafter(-a * DT, 1.0)      # v0 + a dt is 7e-21, yet -v0 / a rounds to dt
+    assert -v0 / a == DT and v0 + a * DT != 0.0
+    plant = _plant(kc=kc, initial_velocity=[v0])
+    plant.step([u], DT_NS)
+    assert plant.v == [0.0] and math.copysign(1.0, plant.v[0]) == 1.0
+    assert plant.x[0] == pytest.approx(0.5 * v0 * DT, rel=1e-12)
+    plant.step([u], DT_NS)                 # then it breaks away backwards: a = (u + kc) / m
+    assert plant.v[0] == pytest.approx((u + kc) * DT, rel=1e-12)
+
+
+def test_a_zero_length_step_changes_nothing():
+    plant = _plant(kc=50.0)
+    plant.step([-80.0], 0)
+    assert plant.x == [0.0] and plant.v == [0.0] and math.copysign(1.0, plant.v[0]) == 1.0
+    assert plant.t_ns == 0 and plant.u_applied == [-80.0]
+
+
+@pytest.mark.parametrize('path', sorted(PATHS))
+@pytest.mark.parametrize('v0', [5e-324, -5e-324])
+def test_a_creeping_mass_within_kc_stops_and_sticks(path, v0):
+    """At the smallest subnormal speed a * v underflows to 0: the mass still stops."""
+    plant = _plant(kc=50.0, initial_velocity=[v0], **PATHS[path])
+    plant.step([math.copysign(49.5, v0)], DT_NS)
+    assert plant.v == [0.0] and abs(plant.x[0]) < 1e-300
+
+
+def test_independent_masses_slide_and_stick_separately_in_the_substeps():
+    """Two masses, kc = 50 each: joint 0 slides (a = -50), joint 1 holds 20 N, then 70 N."""
+    plant = _plant(joints=['a', 'b'], kc=50.0, initial_velocity=[1.0, 0.0],
+                   **PATHS['substeps'])
+    for _ in range(10):
+        plant.step([0.0, 20.0], DT_NS)
+    assert plant.v[0] == pytest.approx(1.0 - 50.0 * 0.01, rel=1e-12)
+    assert plant.x[0] == pytest.approx(0.01 - 25.0 * 0.01 ** 2, rel=1e-12)
+    assert plant.x[1] == 0.0 and plant.v[1] == 0.0
+    for _ in range(10):
+        plant.step([0.0, 70.0], DT_NS)       # joint 1 breaks away: a = 20
+    assert plant.v[0] == pytest.approx(1.0 - 50.0 * 0.02, abs=1e-12)
+    assert plant.v[1] == pytest.approx(20.0 * 0.01, rel=1e-12)
+    assert plant.x[1] == pytest.approx(10.0 * 0.01 ** 2, rel=1e-12)
+
+
+def test_position_dependent_stiction_uses_kc_at_the_position():
+    """At x = 0.1 the Fig. 8 level is 55.79 N: 55 N holds, 56 N breaks away."""
+    x0 = 0.1
+    level = 50 + 5 * math.sin(2 * math.pi * x0) + 2 * math.sin(4 * math.pi * x0) \
+        + math.sin(6 * math.pi * x0)
+    assert 55.0 < level < 56.0
+    plant = _plant(friction_law='position_periodic', initial_position=[x0])
+    for _ in range(100):
+        plant.step([55.0], DT_NS)
+    assert plant.x == [x0] and plant.v == [0.0]
+    plant.step([-55.0], DT_NS)
+    assert plant.x == [x0] and plant.v == [0.0]
+    plant.step([56.0], DT_NS)
+    assert plant.v[0] == pytest.approx((56.0 - level) * DT, rel=1e-3)
+
+
+def test_time_varying_kc_after_a_crossing_inside_a_substep():
+    """
+    kc(t) = 50 + 25 sin(pi t), u = -80: stop inside a substep, then slide back.
+
+    While v > 0:  v = v0 + (u - 50) t - (25 / pi) (1 - cos pi t), zero at t_c (bisection);
+    after it:     v = (u + 50) (t - t_c) + (25 / pi) (cos pi t_c - cos pi t).
+    The rest of the substep after the crossing takes kc at its own midpoint time.
+    """
+    u = -80.0
+    v0 = -(u - 50.0) * 0.000537            # stops at about 0.537 ms (inside substep 6)
+    plant = _plant(friction_law='time_periodic', kc_time_amplitudes=[25.0, 25.0],
+                   initial_velocity=[v0])
+
+    def v_forward(t):
+        return v0 + (u - 50.0) * t - 25.0 / math.pi * (1.0 - math.cos(math.pi * t))
+    lo, hi = 0.0, DT
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if v_forward(mid) > 0.0 else (lo, mid)
+    t_c = lo
+    assert 5.3e-4 < t_c < 5.4e-4
+    plant.step([u], DT_NS)
+    want = (u + 50.0) * (DT - t_c) + 25.0 / math.pi * (math.cos(math.pi * t_c)
+                                                       - math.cos(math.pi * DT))
+    assert plant.v[0] == pytest.approx(want, abs=1e-7)
+
+
+@pytest.mark.parametrize('tau0', [600.0, 601.0])
+def test_arm_breaks_away_only_the_joint_that_can_slide(tau0):
+    """
+    No gravity, th = 0: M = [[17, 3], [3, 1]]; kc = 500 / 100; tau = (tau0, 200).
+
+    Joint 1 alone sliding needs 200 - 100 = 100 N m: a2 = 100, and joint 0 then holds
+    tau0 - 3 a2 = 300 N m < 500 (consistent).  Both sliding gives a1 = (1 (tau0 - 500) -
+    3 (200 - 100)) / 8 < 0 against its direction: impossible.  Joint 1 must move, not freeze.
+    """
+    plant = make_plant(validate_section('plant', {
+        'joints': ['a', 'b'], 'model': 'two_link', 'kc': [500.0, 100.0], 'gravity': 0.0}))
+    for _ in range(10):
+        plant.step([tau0, 200.0], DT_NS)
+    assert plant.x[0] == 0.0 and plant.v[0] == 0.0
+    assert plant.v[1] == pytest.approx(100.0 * 0.01, rel=1e-12)
+    assert plant.x[1] == pytest.approx(50.0 * 0.01 ** 2, rel=1e-12)
