@@ -55,7 +55,9 @@ def steady_state_error(t: np.ndarray, err: np.ndarray, half_period: float,
     """
     if half_period <= 0.0 or not t.size:
         return None
-    phase = np.mod(t + 1e-12, half_period) / half_period
+    # the slack is relative: an absolute 1e-12 s is below the rounding of t past ~1e4 s,
+    # where a row starting a half period would then read as its very end
+    phase = np.mod(t + 1e-9 * half_period, half_period) / half_period
     end = t[-1] + max(float(dt), 0.0)
     whole = t < (np.floor((end + 1e-9 * half_period) / half_period) * half_period)
     mask = (phase >= 0.9) & whole

@@ -110,3 +110,38 @@ def test_single_mass_is_newtons_law():
     dyn = MassDynamics(2.5, 1)
     assert dyn.inertia([0.3]) == [[2.5]] and dyn.inverse_inertia([0.3]) == [[0.4]]
     assert dyn.bias([0.3], [4.0]) == [0.0]
+
+
+@pytest.mark.parametrize('arm', ARMS[1:])
+def test_plant_accelerations_with_a_joint_held_and_viscous_friction(arm):
+    """A held joint (mode 0) does not accelerate; the other obeys M_ii a_i = tau_i - b_i - F_i."""
+    kc, visc = [37.0, 11.0], [3.0, 0.5]
+    plant = make_plant(validate_section('plant', {
+        'joints': ['a', 'b'], 'model': 'two_link', 'kc': kc, 'viscous': visc,
+        'link_masses': [arm['m1'], arm['m2']], 'link_lengths': [arm['l1'], arm['l2']],
+        'gravity': arm['g']}))
+    rng = np.random.default_rng(34)
+    th, w = _states(35, 20)
+    for (th1, th2), (w1, w2) in zip(th, w):
+        tau = list(rng.uniform(-300.0, 300.0, 2))
+        s = [math.copysign(1.0, w1), math.copysign(1.0, w2)]
+        M, V, G = _paper_terms(arm, th1, th2, w1, w2)
+        F = np.array([kc[0] * s[0] + visc[0] * w1, kc[1] * s[1] + visc[1] * w2])
+        r = np.array(tau) - V - G - F
+        both = plant._accelerations([th1, th2], [w1, w2], tau, s, kc)
+        np.testing.assert_allclose(both, np.linalg.solve(M, r), rtol=1e-9, atol=1e-9)
+        first = plant._accelerations([th1, th2], [w1, w2], tau, [s[0], 0.0], kc)
+        np.testing.assert_allclose(first, [r[0] / M[0, 0], 0.0], rtol=1e-12, atol=1e-12)
+        assert first[1] == 0.0
+        second = plant._accelerations([th1, th2], [w1, w2], tau, [0.0, s[1]], kc)
+        np.testing.assert_allclose(second, [0.0, r[1] / M[1, 1]], rtol=1e-12, atol=1e-12)
+        assert second[0] == 0.0
+        assert plant._accelerations([th1, th2], [w1, w2], tau, [0.0, 0.0], kc) == [0.0, 0.0]
+
+
+def test_independent_masses_have_a_diagonal_mass_matrix():
+    dyn = MassDynamics(2.5, 3)
+    assert dyn.inertia([0.1, 0.2, 0.3]) == [[2.5, 0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 2.5]]
+    assert dyn.inverse_inertia([0.1, 0.2, 0.3]) == [[0.4, 0.0, 0.0], [0.0, 0.4, 0.0],
+                                                    [0.0, 0.0, 0.4]]
+    assert dyn.bias([0.1, 0.2, 0.3], [1.0, -2.0, 3.0]) == [0.0, 0.0, 0.0]

@@ -195,7 +195,7 @@ def test_position_varying_friction_converges_at_second_order():
 
 
 def test_breakaway_below_one_newton_uses_the_sign_of_the_effort():
-    """kc = 0.25, u = +-0.75: a = (u - kc sgn u) / m = +-0.5, from rest."""
+    """From rest with kc = 0.25 and u = +-0.75: a = (u - kc sgn u) / m = +-0.5."""
     for u in (0.75, -0.75):
         plant = _plant(kc=0.25)
         plant.step([u], DT_NS)
