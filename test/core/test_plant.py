@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 import random
 
+from adaptive_friction_ros.core.dynamics import MassDynamics
 from adaptive_friction_ros.core.params import validate_section
 import pytest
 from sim_plant.friction import FrictionModel
-from sim_plant.models import make_plant
+from sim_plant.models import make_plant, Plant
 
 DT_NS = 1_000_000
 DT = 1e-3
@@ -308,3 +309,57 @@ def test_arm_breaks_away_only_the_joint_that_can_slide(tau0):
     assert plant.x[0] == 0.0 and plant.v[0] == 0.0
     assert plant.v[1] == pytest.approx(100.0 * 0.01, rel=1e-12)
     assert plant.x[1] == pytest.approx(50.0 * 0.01 ** 2, rel=1e-12)
+
+
+@pytest.mark.parametrize('path', sorted(PATHS))
+def test_moving_with_the_effort_beyond_kc_or_equal_to_it(path):
+    """Same direction as v: u = kc coasts (a = 0); u = 50.5 accelerates at 0.5, a < v."""
+    coast = _moving(path, 1.0)
+    for _ in range(100):
+        coast.step([50.0], DT_NS)
+    assert coast.v[0] == pytest.approx(1.0, rel=1e-12)
+    assert coast.x[0] == pytest.approx(0.25 + 0.1, rel=1e-12)
+    speed_up = _moving(path, 2.0)
+    for _ in range(100):
+        speed_up.step([50.5], DT_NS)
+    assert speed_up.v[0] == pytest.approx(2.0 + 0.5 * 0.1, rel=1e-12)
+    assert speed_up.x[0] == pytest.approx(0.25 + 0.2 + 0.25 * 0.1 ** 2, rel=1e-12)
+
+
+def test_a_new_or_reset_plant_is_at_its_initial_state():
+    plant = _plant(joints=['a', 'b'], kc=50.0, initial_position=[0.5, -0.25],
+                   initial_velocity=[1.0, 0.0], effort_limit=[10.0])
+    assert plant.x == [0.5, -0.25] and plant.v == [1.0, 0.0] and plant.t_ns == 0
+    assert plant.u_applied == [0.0, 0.0] and plant.saturated is False
+    plant.step([80.0, -80.0], DT_NS)
+    assert plant.saturated is True and plant.u_applied == [10.0, -10.0]
+    plant.reset()
+    assert plant.x == [0.5, -0.25] and plant.v == [1.0, 0.0] and plant.t_ns == 0
+    assert plant.u_applied == [0.0, 0.0] and plant.saturated is False
+
+
+def test_plant_defaults_to_ten_substeps():
+    plant = Plant(dynamics=MassDynamics(1.0, 1), friction=FrictionModel(kc=[50.0]),
+                  effort_limit=[0.0], x0=[0.0], v0=[0.0])
+    assert plant.substeps == 10
+
+
+def test_true_kc_is_the_level_at_the_plants_position():
+    x0 = 0.1
+    plant = _plant(friction_law='position_periodic', initial_position=[x0])
+    assert plant.true_kc() == [pytest.approx(
+        50 + 5 * math.sin(2 * math.pi * x0) + 2 * math.sin(4 * math.pi * x0)
+        + math.sin(6 * math.pi * x0), rel=1e-14)]
+
+
+def test_a_breakaway_whose_midpoint_velocity_is_zero_still_advances_the_position():
+    """
+    One midpoint substep of h = 2^-9 s, kc = 50, u = 51, viscous b = 2 m / h = 1024.
+
+    From rest: a0 = (u - kc) / m = 1, v(h/2) = h / 2, a(h/2) = (u - kc - b h / 2) / m = 0, so
+    the midpoint rule gives v = 0 and x = h (h / 2) a0 = 2^-19 (all exact in binary).
+    """
+    plant = _plant(kc=50.0, viscous=[1024.0], substeps=1)
+    plant.step([51.0], 1_953_125)               # 2^-9 s
+    assert plant.v == [0.0]
+    assert plant.x == [2.0 ** -19]
