@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from adaptive_friction_ros.core.dynamics import ArmDynamics, MassDynamics
+from adaptive_friction_ros.core.dynamics import ArmDynamics, make_dynamics, MassDynamics
 from adaptive_friction_ros.core.params import validate_section
 import numpy as np
 import pytest
@@ -145,3 +145,13 @@ def test_independent_masses_have_a_diagonal_mass_matrix():
     assert dyn.inverse_inertia([0.1, 0.2, 0.3]) == [[0.4, 0.0, 0.0], [0.0, 0.4, 0.0],
                                                     [0.0, 0.0, 0.4]]
     assert dyn.bias([0.1, 0.2, 0.3], [1.0, -2.0, 3.0]) == [0.0, 0.0, 0.0]
+
+
+def test_two_link_model_needs_two_joints():
+    params = {'model': 'two_link', 'link_masses': [2.0, 1.0], 'link_lengths': [2.0, 1.0],
+              'gravity': 9.81, 'mass': 1.0}
+    with pytest.raises(ValueError, match=r'^model two_link needs exactly 2 joints, got 3$'):
+        make_dynamics(params, 3)
+    assert isinstance(make_dynamics(params, 2), ArmDynamics)
+    single = make_dynamics(dict(params, model='single_mass', mass=2.5), 3)
+    assert isinstance(single, MassDynamics) and single.mass == 2.5 and single.n == 3

@@ -327,3 +327,22 @@ def test_steady_state_error_needs_a_positive_half_period_and_rows():
         assert steady_state_error(t, e, 0.0, dt) is None
         assert steady_state_error(t, e, -1.0, dt) is None
         assert steady_state_error(np.array([]), np.array([]), 1.0, dt) is None
+
+
+def test_steady_state_error_slack_is_1e_9_half_periods():
+    # half period 2 s: a row 1e-9 s before 1.8 s is within 1e-9 hp (2e-9 s) of the last 10 %
+    t, e = np.array([0.0, 1.8 - 1e-9, 1.9]), np.array([100.0, 1.0, 3.0])
+    assert steady_state_error(t, e, 2.0, 0.1) == pytest.approx(2.0, rel=1e-12)
+    # half period 0.5 s: 1e-9 s before 0.45 s is more than 1e-9 hp (5e-10 s) early
+    t = np.array([0.0, 0.45 - 1e-9, 0.475])
+    assert steady_state_error(t, e, 0.5, 0.025) == pytest.approx(3.0, rel=1e-12)
+    # at 90 % of the third half period of 0.4 s (1.16 s), 1e-9 hp early: still counts
+    t, e = np.array([1.1599999996, 1.18]), np.array([1.0, 3.0])
+    assert steady_state_error(t, e, 0.4, 0.02) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_rms_of_an_empty_window_is_nan_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        assert math.isnan(rms(np.array([])))
+    assert rms(np.array([3.0, -4.0])) == pytest.approx(math.sqrt(12.5), rel=1e-15)
