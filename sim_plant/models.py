@@ -150,28 +150,29 @@ class Plant:
             inertia = self.dynamics.inertia(th)
             bias = self.dynamics.bias(th, w)
         broke: list[int] = []     # joints this test set sliding from rest
-        kept: list[int] = []      # ... and held again (each joint breaks away once at most)
+        undone: list[tuple[int, float]] = []    # (joint, direction) set sliding, then held
         while True:
-            stuck = [i for i in range(self.n) if modes[i] == 0.0 and i not in kept]
+            stuck = [i for i in range(self.n) if modes[i] == 0.0]
             if not stuck and not broke:
                 return modes
             if self._arm:
                 acc = self._arm_accelerations(th, w, tau, modes, levels, terms)
             else:
                 acc = self._accelerations(th, w, tau, modes, levels)
-            # a joint broken away that would accelerate against its direction cannot slide
-            # (a coupled joint's breakaway took its load): static friction holds it again
+            # a joint broken away that would accelerate against its direction cannot slide so
+            # (a coupled joint's breakaway took its load): static friction holds it again, and
+            # it is not broken away in that direction again (so the test ends)
             wrong = [i for i in broke if acc[i] * modes[i] < 0.0]
             if wrong:
+                undone.append((wrong[0], modes[wrong[0]]))
                 modes[wrong[0]] = 0.0
                 broke.remove(wrong[0])
-                kept.append(wrong[0])
                 continue
             worst, worst_excess, worst_force = -1, 0.0, 0.0
             for i in stuck:
                 held = tau[i] - bias[i] - sum(inertia[i][j] * acc[j] for j in range(self.n))
                 excess = abs(held) - fr.static_level(i, t, th[i])
-                if excess > worst_excess:
+                if excess > worst_excess and (i, sgn(held)) not in undone:
                     worst, worst_excess, worst_force = i, excess, held
             if worst < 0:
                 return modes

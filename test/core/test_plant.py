@@ -363,3 +363,24 @@ def test_a_breakaway_whose_midpoint_velocity_is_zero_still_advances_the_position
     plant.step([51.0], 1_953_125)               # 2^-9 s
     assert plant.v == [0.0]
     assert plant.x == [2.0 ** -19]
+
+
+@pytest.mark.parametrize('tau, want', [
+    # joint 1 slides back (a2 = -100 alone); holding joint 0 would take 300 + 3 * 100 = 600
+    # > 500 N m: it is dragged forward, a = M^-1 (300 - 500, -200 + 100) = (12.5, -137.5)
+    ((300.0, -200.0), (12.5, -137.5)),
+    # joint 0 first (excess 1000), then joint 1: forward together gives a1 = (1000 - 3 700) / 8
+    # < 0; held, joint 0 would take 1500 - 3 * 700 = -600: it slides backwards, a =
+    # M^-1 (1500 + 500, 800 - 100) = ((2000 - 2100) / 8, (17 * 700 - 3 * 2000) / 8)
+    ((1500.0, 800.0), (-12.5, 737.5)),
+])
+def test_arm_a_coupled_joint_is_dragged_by_the_other_joints_breakaway(tau, want):
+    """No gravity, th = 0, M = [[17, 3], [3, 1]], kc = 500 / 100: both joints slide."""
+    plant = make_plant(validate_section('plant', {
+        'joints': ['a', 'b'], 'model': 'two_link', 'kc': [500.0, 100.0], 'gravity': 0.0}))
+    modes = plant._modes([0.0, 0.0], [0.0, 0.0], list(tau), 0.0, [500.0, 100.0])
+    assert modes == [math.copysign(1.0, want[0]), math.copysign(1.0, want[1])]
+    assert plant._accelerations([0.0, 0.0], [0.0, 0.0], list(tau), modes,
+                                [500.0, 100.0]) == [pytest.approx(a, rel=1e-12) for a in want]
+    plant.step(list(tau), DT_NS)               # M and V change little over 1 ms
+    assert plant.v == [pytest.approx(a * DT, rel=1e-5) for a in want]
