@@ -151,7 +151,9 @@ class Plant:
             bias = self.dynamics.bias(th, w)
         broke: list[int] = []     # joints this test set sliding from rest
         undone: list[tuple[int, float]] = []    # (joint, direction) set sliding, then held
-        while True:
+        # each pass breaks a joint away, holds one again or returns: at most 2 n holds (one
+        # per joint and direction) and n + 2 n breakaways, so the loop never runs out
+        for _ in range(5 * self.n + 1):
             stuck = [i for i in range(self.n) if modes[i] == 0.0]
             if not stuck and not broke:
                 return modes
@@ -178,6 +180,7 @@ class Plant:
                 return modes
             modes[worst] = sgn(worst_force)
             broke.append(worst)
+        return modes
 
     def _substep(self, tau: Sequence[float], t: float, h: float) -> None:
         th, w = self.x, self.v
