@@ -384,3 +384,15 @@ def test_arm_a_coupled_joint_is_dragged_by_the_other_joints_breakaway(tau, want)
                                 [500.0, 100.0]) == [pytest.approx(a, rel=1e-12) for a in want]
     plant.step(list(tau), DT_NS)               # M and V change little over 1 ms
     assert plant.v == [pytest.approx(a * DT, rel=1e-5) for a in want]
+
+
+def test_masses_held_within_kc_do_not_hold_up_a_sliding_one():
+    """Masses with kc = 50: joint 0 slides (a = -50) while the others hold 10, -30, 45 N."""
+    for n in (2, 3, 4):
+        plant = _plant(joints=['abcd'[i] for i in range(n)], kc=50.0,
+                       initial_velocity=[1.0] + [0.0] * (n - 1), **PATHS['substeps'])
+        for _ in range(10):
+            plant.step([0.0, 10.0, -30.0, 45.0][:n], DT_NS)
+        assert plant.v[0] == pytest.approx(1.0 - 50.0 * 0.01, rel=1e-12), n
+        assert plant.x[0] == pytest.approx(0.01 - 25.0 * 0.01 ** 2, rel=1e-12), n
+        assert plant.x[1:] == [0.0] * (n - 1) and plant.v[1:] == [0.0] * (n - 1), n
