@@ -80,21 +80,23 @@ class LyapunovEstimator(Estimator):
         self._x: list[float] | None = None
         self._v: list[float] | None = None
         self._u: list[float] | None = None
+        self._dt: float | None = None
 
     def restart(self) -> None:  # noqa: D102
-        self._x = self._v = self._u = None
+        self._x = self._v = self._u = self._dt = None
 
     def update(self, *, t, dt, x, v, u, ref):  # noqa: D102
-        x0, v0, u0 = self._x, self._v, self._u
+        x0, v0, u0, dt0 = self._x, self._v, self._u, self._dt
         self._x, self._v, self._u = list(x), list(v), list(u)
         if x0 is None or dt <= 0.0:
             return list(self.khat)
+        self._dt = dt
         # w: the velocities the step is classified by (inside the dead zone: at rest)
         w0, w1 = (self._at_rest(v0), self._at_rest(v)) if self._dead_zone else (v0, v)
         dv = [b - a for a, b in zip(v0, v)]
         moving_u, spans = u, None
         if self._mean_effort and u0 is not None:
-            moving_u, spans = self._difference_terms(w0, w1, u0, u)
+            moving_u, spans = self._difference_terms(w0, w1, u0, u, dt0 or dt, dt)
         if self._scalar:
             self._update_scalar(dt, w0, w1, dv, u, moving_u, spans)
         else:
@@ -103,19 +105,27 @@ class LyapunovEstimator(Estimator):
 
     @staticmethod
     def _difference_terms(w0: Sequence[float], w1: Sequence[float], u0: Sequence[float],
-                          u1: Sequence[float]) -> tuple[list[float], list[float]]:
+                          u1: Sequence[float], dt0: float,
+                          dt1: float) -> tuple[list[float], list[float]]:
         """
         Return the effort and the fraction of dt a difference velocity's change answers to.
 
-        The reported v_k is the mean velocity over the step before t_k, so for held efforts
-        v_k - v_{k-1} = (a_{k-1} + a_{k-2}) dt / 2: the mean of the last two efforts over a
-        whole step; after a step at rest (a_{k-2} = 0) only a_{k-1} over half a step.
+        The reported v_k is the mean velocity over the step before t_k, so for efforts held
+        over steps dt0 (u0) and dt1 (u1), v_k - v_{k-1} = (a0 dt0 + a1 dt1) / 2: the
+        dt-weighted mean effort over (dt0 + dt1) / 2 (equal steps: the plain mean over one);
+        after a step at rest (a0 = 0) only u1 over half of dt1.
         """
         efforts, spans = [], []
         for a, b, e0, e1 in zip(w0, w1, u0, u1):
-            broke_away = a == 0.0 and b != 0.0
-            efforts.append(e1 if broke_away else 0.5 * (e0 + e1))
-            spans.append(0.5 if broke_away else 1.0)
+            if a == 0.0 and b != 0.0:           # broke away from rest
+                efforts.append(e1)
+                spans.append(0.5)
+            elif dt0 == dt1:
+                efforts.append(0.5 * (e0 + e1))
+                spans.append(1.0)
+            else:                               # realtime: steps of unequal length
+                efforts.append((e0 * dt0 + e1 * dt1) / (dt0 + dt1))
+                spans.append(0.5 * (dt0 + dt1) / dt1)
         return efforts, spans
 
     def _at_rest(self, v: Sequence[float]) -> list[float]:

@@ -169,3 +169,16 @@ def test_seeded_sensor_scenarios_meet_their_claims_offline():
     assert np.max(np.abs(tr.khat[after, 0] - 500.0)) < 25.0
     assert m['friction_reversals_per_s'][0] < 10.0
     assert m['steady_state_error'][0] < 3.0 * exact['steady_state_error'][0]
+
+
+def test_difference_velocity_over_unequal_steps_weights_the_efforts_by_their_steps():
+    # u0 = 60 held 1 ms, u1 = 90 held 3 ms: the change answers to (60 * 1 + 90 * 3) / 4 over 2 ms
+    est = estimator(velocity_estimate='difference')
+    est.update(t=0.0, dt=0.0, x=[0.0], v=[0.5], u=[0.0], ref=([0.0], [0.0], [0.0]))
+    k1 = est.update(t=1e-3, dt=1e-3, x=[0.0], v=[0.6], u=[60.0], ref=([0.0], [0.0], [0.0]))[0]
+    k2 = est.update(t=4e-3, dt=3e-3, x=[0.0], v=[0.7], u=[90.0], ref=([0.0], [0.0], [0.0]))[0]
+    want1 = 50.0 + chord(0.5, 0.6) * ((30.0 - 50.0) * 1e-3 - 0.1)      # mean of 0 and 60
+    assert k1 == pytest.approx(want1, abs=1e-12)
+    effort = (60.0 * 1e-3 + 90.0 * 3e-3) / 4e-3
+    want2 = want1 + chord(0.6, 0.7) * ((effort - want1) * 2e-3 - 0.1)
+    assert k2 == pytest.approx(want2, abs=1e-12)
