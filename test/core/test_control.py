@@ -17,6 +17,24 @@ def _ctrl(n=1, **values):
 def test_a_new_controller_has_no_direction_and_is_not_saturated():
     c = _ctrl(n=2, law='sliding_surface')
     assert c.direction == [0.0, 0.0] and c.saturated is False
+    assert c.label == 'sliding_surface'          # exact sensor: no direction suffix
+
+
+def test_a_speed_at_v_eps_is_moving():
+    """|v| = v_eps exactly is outside the dead zone: s = sgn(v), not the rest push (-100)."""
+    c = _ctrl(v_eps=[0.01])
+    c.compute(x=[0.5], v=[0.01], ref=([0.0], [0.0], [0.0]), khat=[0.0])
+    assert c.direction == [1.0]
+
+
+def test_a_rest_push_of_exactly_rest_push_min_sets_the_direction():
+    """Push -200 (x - xd) = 6.25 exactly at rest_push_min 6.25: a new direction (+1)."""
+    c = _ctrl(rest_push_min=6.25)
+    ref = ([0.0], [0.0], [0.0])
+    c.compute(x=[-0.03125], v=[-1.0], ref=ref, khat=[0.0])
+    assert c.direction == [-1.0]
+    c.compute(x=[-0.03125], v=[0.0], ref=ref, khat=[0.0])
+    assert c.direction == [1.0]
 
 
 def test_feedback_linearization_formula_and_signs():

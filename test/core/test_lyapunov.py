@@ -125,3 +125,94 @@ def test_coupled_stuck_step_raise_only_never_lowers():
         out[mode] = est.update(t=DT, dt=DT, x=th, v=[0.0, 0.0], u=tau, ref=None)
     assert out['both'][0] < 300.0 and out['both'][1] < 40.0
     assert out['raise_only'] == [300.0, 40.0]
+
+
+def _arm_law(**values):
+    return _lyapunov(n=2, model='two_link', shape=['exponential'] * 2, k=[10.0, 100.0],
+                     mu=[1.0, 1.0], khat_initial=[300.0, 40.0], **values)
+
+
+def _arm_step(est, th, v0, v1, u0, u1):
+    est.update(t=0.0, dt=0.0, x=th, v=v0, u=u0, ref=None)
+    return est.update(t=DT, dt=DT, x=th, v=v1, u=u1, ref=None)
+
+
+def _arm_want(th, v0, v1, drive_u, h, s, k=(10.0, 100.0), khat=(300.0, 40.0)):
+    """khat_i + sigma_i (s_i (a0 - M^-1 S khat)_i h_i - s_i (v1 - v0)_i), a0 = M^-1 (u - V - G)."""
+    arm = _arm()
+    minv, bias = arm.inverse_inertia(th), arm.bias(th, v0)
+    drive = [drive_u[j] - bias[j] for j in range(2)]
+    out = []
+    for i in range(2):
+        sigma = (k[i] if v0[i] == v1[i] == 0.0 else
+                 _exp_chord(k[i], 1.0, abs(v0[i]), abs(v1[i])))
+        a0 = sum(minv[i][j] * drive[j] for j in range(2))
+        predicted = a0 - sum(minv[i][j] * s[j] * khat[j] for j in range(2))
+        change = s[i] * (v1[i] - v0[i]) if v1[i] != 0.0 else 0.0
+        out.append(khat[i] + sigma * (s[i] * predicted * h[i] - change))
+    return out
+
+
+def test_coupled_difference_velocity_after_a_breakaway():
+    """
+    With velocity_estimate = difference on the arm, joint 0 breaks away (to v = 1 exactly).
+
+    A breakaway's change answers to the last effort over half a step; a joint moving on to
+    the mean of the last two efforts over a whole step (EQUATIONS.md section 2 digital form).
+    """
+    th, v0, v1 = [0.3, -0.4], [0.0, -1.2], [1.0, -1.21]
+    u0, u1 = [650.0, -40.0], [700.0, -50.0]
+    khat = _arm_step(_arm_law(velocity_estimate='difference'), th, v0, v1, u0, u1)
+    want = _arm_want(th, v0, v1, [700.0, -45.0], [0.5 * DT, DT], [1.0, -1.0])
+    assert khat == [pytest.approx(w, rel=1e-9) for w in want]
+
+
+def test_coupled_difference_velocity_with_a_stuck_joint():
+    """Joint 0 stuck at both ends takes the applied effort over dt; joint 1 the mean."""
+    th, v0, v1 = [0.3, -0.4], [0.0, -1.2], [0.0, -1.21]
+    u0, u1 = [650.0, -40.0], [700.0, -50.0]
+    est = _arm_law(velocity_estimate='difference', stuck_learning='both')
+    khat = _arm_step(est, th, v0, v1, u0, u1)
+    arm = _arm()
+    minv, bias = arm.inverse_inertia(th), arm.bias(th, v0)
+    a0_stuck = sum(minv[0][j] * (u1[j] - bias[j]) for j in range(2))
+    s0 = 1.0 if a0_stuck > 0.0 else -1.0
+    stuck = _arm_want(th, v0, v1, u1, [DT, DT], [s0, -1.0])[0]
+    moving = _arm_want(th, v0, v1, [0.5 * (a + b) for a, b in zip(u0, u1)], [DT, DT],
+                       [s0, -1.0])[1]
+    assert khat == [pytest.approx(stuck, rel=1e-9), pytest.approx(moving, rel=1e-9)]
+
+
+def test_coupled_dead_zone_stuck_step_ignores_the_reported_speed_change():
+    """Both joints inside v_eps: a stuck step (intent sign, g'(0)) with no speed term."""
+    th, v0, v1, tau = [0.3, -0.4], [0.001, -0.002], [0.003, 0.001], [900.0, -150.0]
+    est = _arm_law(v_eps=[0.01, 0.01], stuck_learning='both')
+    khat = _arm_step(est, th, v0, v1, tau, tau)
+    arm = _arm()
+    minv, bias = arm.inverse_inertia(th), arm.bias(th, v0)
+    a0 = [sum(minv[i][j] * (tau[j] - bias[j]) for j in range(2)) for i in range(2)]
+    s = [1.0 if a > 0.0 else -1.0 for a in a0]
+    # sigma = g'(0) = k mu, V at the reported v0, no speed-change term
+    drive = [tau[j] - bias[j] for j in range(2)]
+    want = [kh + k * (s[i] * (sum(minv[i][j] * drive[j] for j in range(2))
+                              - sum(minv[i][j] * s[j] * [300.0, 40.0][j] for j in range(2)))
+                      * DT)
+            for i, (kh, k) in enumerate(((300.0, 10.0), (40.0, 100.0)))]
+    assert khat == [pytest.approx(w, rel=1e-9) for w in want]
+
+
+def test_scalar_difference_velocity_stuck_step_takes_the_applied_effort():
+    """Stuck at both ends (40 then 60 N): the stuck update uses u = 60, not the mean 50."""
+    est = _lyapunov(khat_initial=[10.0], velocity_estimate='difference')
+    est.update(t=0.0, dt=0.0, x=[0.0], v=[0.0], u=[40.0], ref=None)
+    k = est.update(t=DT, dt=DT, x=[0.0], v=[0.0], u=[60.0], ref=None)[0]
+    assert k == pytest.approx(10.0 + 135.0 * (60.0 - 10.0) * DT, rel=1e-12)
+
+
+def test_a_speed_at_v_eps_is_outside_the_dead_zone():
+    """|v| = v_eps exactly is moving: 0.5 -> 0.01 is an ordinary step, not a stop (hold)."""
+    est = _lyapunov(khat_initial=[10.0], v_eps=[0.01])
+    est.update(t=0.0, dt=0.0, x=[0.0], v=[0.5], u=[0.0], ref=None)
+    k = est.update(t=DT, dt=DT, x=[0.0], v=[0.01], u=[20.0], ref=None)[0]
+    sigma = _exp_chord(135.0, 1.0, 0.5, 0.01)
+    assert k == pytest.approx(10.0 + sigma * ((20.0 - 10.0) * DT - (0.01 - 0.5)), rel=1e-9)
