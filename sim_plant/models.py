@@ -95,7 +95,8 @@ class Plant:
         kc = self.friction.kc[i]
         if v != 0.0:
             a = (u - (kc if v > 0.0 else -kc)) / m
-            if a * v >= 0.0 or -v / a > dt:
+            # same signs (no stop): a / v, since a * v underflows to 0 for a subnormal v
+            if a / v >= 0.0 or -v / a > dt:
                 return x + v * dt + 0.5 * a * dt * dt, v + a * dt
             t_stop = -v / a
             x += 0.5 * v * t_stop
@@ -148,23 +149,38 @@ class Plant:
         else:
             inertia = self.dynamics.inertia(th)
             bias = self.dynamics.bias(th, w)
-        while True:
+        broke: list[int] = []     # joints this test set sliding from rest
+        undone: list[tuple[int, float]] = []    # (joint, direction) set sliding, then held
+        # each pass breaks a joint away, holds one again or returns: at most 2 n holds (one
+        # per joint and direction) and n + 2 n breakaways, so the loop never runs out
+        for _ in range(5 * self.n + 1):
             stuck = [i for i in range(self.n) if modes[i] == 0.0]
-            if not stuck:
+            if not stuck and not broke:
                 return modes
             if self._arm:
                 acc = self._arm_accelerations(th, w, tau, modes, levels, terms)
             else:
                 acc = self._accelerations(th, w, tau, modes, levels)
+            # a joint broken away that would accelerate against its direction cannot slide so
+            # (a coupled joint's breakaway took its load): static friction holds it again, and
+            # it is not broken away in that direction again (so the test ends)
+            wrong = [i for i in broke if acc[i] * modes[i] < 0.0]
+            if wrong:
+                undone.append((wrong[0], modes[wrong[0]]))
+                modes[wrong[0]] = 0.0
+                broke.remove(wrong[0])
+                continue
             worst, worst_excess, worst_force = -1, 0.0, 0.0
             for i in stuck:
                 held = tau[i] - bias[i] - sum(inertia[i][j] * acc[j] for j in range(self.n))
                 excess = abs(held) - fr.static_level(i, t, th[i])
-                if excess > worst_excess:
+                if excess > worst_excess and (i, sgn(held)) not in undone:
                     worst, worst_excess, worst_force = i, excess, held
             if worst < 0:
                 return modes
             modes[worst] = sgn(worst_force)
+            broke.append(worst)
+        return modes
 
     def _substep(self, tau: Sequence[float], t: float, h: float) -> None:
         th, w = self.x, self.v
