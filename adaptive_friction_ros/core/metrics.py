@@ -56,8 +56,11 @@ def effort_hf_rms(u: np.ndarray, dt: float, *, above_hz: float = CHATTER_HZ) -> 
     """
     Return the RMS of ``u``'s content above ``above_hz`` (Parseval over its real FFT).
 
-    The mean is removed first; a bin exactly at ``above_hz`` is not counted.
+    The mean is removed first (it sits at 0 Hz); a bin exactly at ``above_hz`` (>= 0) is
+    not counted.
     """
+    if not above_hz >= 0.0:
+        raise ValueError(f'above_hz must be >= 0 Hz, got {above_hz!r}')
     n = u.size
     if n < 2 or dt <= 0.0:
         return None

@@ -41,6 +41,28 @@ def test_hf_rms_keeps_only_what_is_above_the_cut():
     assert effort_hf_rms(np.ones(1), dt) is None and effort_hf_rms(low, 0.0) is None
 
 
+def test_reversals_of_a_two_sample_window():
+    assert friction_reversals_per_s(np.array([0.0, 100.0]), np.array([10.0, 10.0]), 1.0) == 1.0
+
+
+def test_hf_rms_on_short_signals_and_at_the_cut():
+    dt = 1e-3
+    # two samples: one bin at 500 Hz (Nyquist), RMS of +-1 is 1
+    assert effort_hf_rms(np.array([1.0, -1.0]), dt) == pytest.approx(1.0)
+    # ten samples: bins at 100 Hz steps, the first one (100 Hz) is above the cut and
+    # counts twice (its negative twin)
+    t = np.arange(10) * dt
+    assert effort_hf_rms(2.0 * np.cos(2 * np.pi * 100.0 * t), dt) == \
+        pytest.approx(2.0 / math.sqrt(2), rel=1e-12)
+    # twenty samples: a bin exactly at 50 Hz is not counted
+    t = np.arange(20) * dt
+    assert effort_hf_rms(np.cos(2 * np.pi * 50.0 * t), dt) == pytest.approx(0.0, abs=1e-12)
+    assert effort_hf_rms(np.cos(2 * np.pi * 50.0 * t), dt, above_hz=49.0) == \
+        pytest.approx(1.0 / math.sqrt(2), rel=1e-12)
+    with pytest.raises(ValueError, match=r'^above_hz must be >= 0 Hz, got -1\.0$'):
+        effort_hf_rms(t, dt, above_hz=-1.0)
+
+
 def test_metrics_json_has_them_over_the_last_two_seconds():
     dt = 1e-3
     t = np.arange(4000) * dt

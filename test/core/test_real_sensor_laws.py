@@ -11,6 +11,7 @@ values come from EQUATIONS.md section 2 written out here, not from the code.
 from __future__ import annotations
 
 import math
+import re
 
 from adaptive_friction_ros.core.control import make_controller
 from adaptive_friction_ros.core.estimators import make_estimator
@@ -154,9 +155,16 @@ def test_bad_combinations_are_refused():
     with pytest.raises(ParameterError, match=r'^controller\.v_eps: \[0\.0\]: direction smooth '
                                              r'\(tanh\(v / v_eps\)\) needs v_eps > 0'):
         controller(direction='smooth')
-    with pytest.raises(ScenarioError, match='estimator law periodic learns in the direction of '
-                                            "the controller's exact-sensor rule"):
-        load_scenario('fig6', ['controller.rest_push_min=0.1'])
+    whole = ('controller.direction: estimator law periodic learns in the direction of the '
+             "controller's exact-sensor rule: it needs direction measured, v_eps 0 and "
+             'rest_push_min 0')
+    # the error names controller.direction: from the file, unless that was overridden
+    for override, where in (('controller.rest_push_min=0.1', 'fig6.yaml'),
+                            ('controller.v_eps=[0.01]', 'fig6.yaml'),
+                            ('controller.direction=reference', 'override')):
+        with pytest.raises(ScenarioError, match=f'^{where}: {re.escape(whole)}$'):
+            load_scenario('fig6', [override])
+    load_scenario('fig6')                                    # the exact-sensor controller
 
 
 def test_seeded_sensor_scenarios_meet_their_claims_offline():
