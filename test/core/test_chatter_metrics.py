@@ -36,6 +36,9 @@ def test_hf_rms_keeps_only_what_is_above_the_cut():
     assert effort_hf_rms(7.0 + low, dt) == pytest.approx(0.0, abs=1e-9)
     both = effort_hf_rms(low + high, dt, above_hz=5.0)
     assert both == pytest.approx(5.0 / math.sqrt(2), rel=1e-9)     # sqrt(4^2 + 3^2) / sqrt 2
+    for cut in (0.0, 0.5):                    # everything but the mean (0 Hz)
+        assert effort_hf_rms(7.0 + low + high, dt, above_hz=cut) == \
+            pytest.approx(5.0 / math.sqrt(2), rel=1e-9)
     # the Nyquist bin (500 Hz at 1 ms) has no twin: an alternating +-1 has RMS 1
     assert effort_hf_rms(np.where(np.arange(2000) % 2, 1.0, -1.0), dt) == pytest.approx(1.0)
     assert effort_hf_rms(np.ones(1), dt) is None and effort_hf_rms(low, 0.0) is None
