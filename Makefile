@@ -8,7 +8,7 @@
 #   make docs-params  docs/PARAMETERS.md from the parameter tables (a test checks it is current)
 #   make bench      every bench/*.py (each prints one JSON object) -> out/bench/results.json
 #   make mutation   mutation testing (mutmut) of core/, the plant models and the metrics
-#                   against test/core -> out/mutation/REPORT.md (about an hour; not in `test`)
+#                   against test/core -> out/mutation/REPORT.md (~10 min; not in `test`)
 #   make clean      remove build/ install/ log/ out/ (distclean also removes .venv)
 #
 # PYTHON selects the interpreter for the venv (3.11 or 3.12: the ROS wheels exist for both),

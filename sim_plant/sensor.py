@@ -78,9 +78,8 @@ class Sensor:
     def reset(self) -> None:
         """Forget every sample and restart the noise from the seed."""
         self._rng = np.random.Generator(np.random.PCG64(self.seed))
-        self._last_q: list[float] | None = None
-        self._last_t_ns = 0
-        self._filtered: list[float] | None = None
+        #: the last sample before noise: (counts q, time ns, velocity), None before the first
+        self._last: tuple[list[float], int, list[float]] | None = None
         self._queue: deque[Sample] = deque(maxlen=self.delay_steps + 1)
 
     def quantise(self, x: Sequence[float]) -> list[float]:
@@ -92,21 +91,19 @@ class Sensor:
                 effort: Sequence[float]) -> Sample:
         """Take the sample of the true state at ``t_ns`` (ns); return the one reported now."""
         q = self.quantise(x)
-        if self.difference:
-            if self._last_q is None or t_ns <= self._last_t_ns:
-                vel = [0.0] * self.n
-            else:
-                dt = (t_ns - self._last_t_ns) * 1e-9
-                vel = [(a - b) / dt for a, b in zip(q, self._last_q)]
-        else:
+        last = self._last
+        dt = 0.0 if last is None else (t_ns - last[1]) * 1e-9
+        if not self.difference:
             vel = [float(vi) for vi in v]
-        if self._last_q is not None and t_ns > self._last_t_ns and self._filtered is not None:
-            dt = (t_ns - self._last_t_ns) * 1e-9
+        elif dt > 0.0:
+            vel = [(a - b) / dt for a, b in zip(q, last[0])]
+        else:                       # the first sample (or no time since the last)
+            vel = [0.0] * self.n
+        if dt > 0.0:                # the low-pass, from the last sample's output
             vel = [y + (1.0 - math.exp(-2.0 * math.pi * fc * dt)) * (vi - y) if fc > 0.0
-                   else vi for vi, y, fc in zip(vel, self._filtered, self.cutoff_hz)]
-        self._filtered = vel
-        self._last_q, self._last_t_ns = q, t_ns
-        sample = [q, list(vel), [float(e) for e in effort]]
+                   else vi for vi, y, fc in zip(vel, last[2], self.cutoff_hz)]
+        self._last = (q, t_ns, vel)
+        sample = [list(q), list(vel), [float(e) for e in effort]]
         for values, sd in zip(sample, self.noise):
             if any(sd):
                 draw = self._rng.standard_normal(self.n)

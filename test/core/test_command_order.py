@@ -8,6 +8,8 @@ robot must give the same trace, column by column, whichever order the plant list
 
 from __future__ import annotations
 
+import re
+
 from adaptive_friction_ros.core.params import check_section, ParameterError, validate_section
 from adaptive_friction_ros.core.scenarios import load_scenario, ScenarioError
 from adaptive_friction_ros.simulator import simulate
@@ -36,7 +38,8 @@ def test_command_order_permutes_both_ways():
 
 @pytest.mark.parametrize('command_joints', [['a', 'c'], ['a'], ['a', 'a']])
 def test_command_order_refuses_other_joints(command_joints):
-    with pytest.raises(ValueError, match=r"command_joints .* are not the joints \['a', 'b'\]"):
+    with pytest.raises(ValueError, match=rf'^command_joints {re.escape(str(command_joints))} '
+                                         r"are not the joints \['a', 'b'\] in another order$"):
         CommandOrder(['a', 'b'], command_joints)
 
 
@@ -87,3 +90,13 @@ def test_plant_section_fills_and_checks_command_joints():
     with pytest.raises(ParameterError, match=r"^plant\.command_joints: \['a', 'c'\] must name "
                                              r"the joints of plant\.joints \['a', 'b'\]$"):
         check_section('plant', bad)
+
+
+def test_the_wrappers_keep_the_joint_count():
+    from sim_plant.command_order import GraphOrderPlant
+    from sim_plant.models import make_plant
+    from sim_plant.sensed_plant import SensedPlant
+    from sim_plant.sensor import Sensor
+    plant = make_plant(validate_section('plant', {'joints': ['a', 'b']}))
+    assert GraphOrderPlant(plant, CommandOrder(['a', 'b'], ['b', 'a'])).n == 2
+    assert SensedPlant(plant, Sensor(n=2, resolution=[0.0])).n == 2

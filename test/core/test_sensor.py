@@ -120,3 +120,40 @@ def test_seeded_noisy_runs_are_reproducible_bit_for_bit():
     c = simulate(load_scenario('fig3e', noisy[:1] + ['plant.sensor_seed=4'], duration=0.5))
     assert np.array_equal(a.v, b.v) and np.array_equal(a.khat, b.khat)
     assert not np.array_equal(a.v, c.v)
+
+
+def test_a_slow_cut_off_still_filters_and_a_repeated_stamp_reports_no_velocity():
+    sensor = Sensor(n=1, resolution=[0.0], cutoff_hz=[0.5])
+    a = 1.0 - math.exp(-2.0 * math.pi * 0.5 * 1e-3)
+    sensor.measure(0, [0.0], [0.0], [0.0])
+    assert sensor.measure(MS, [0.0], [1.0], [0.0])[1][0] == pytest.approx(a, abs=1e-15)
+    diff = Sensor(n=1, resolution=[0.0], velocity='difference')
+    diff.measure(MS, [0.0], [0.0], [0.0])
+    assert diff.measure(MS, [0.5], [0.0], [0.0])[1] == [0.0]        # no time has passed
+    assert diff.measure(2 * MS, [0.5], [0.0], [0.0])[1] == [0.0]    # from the last counts
+
+
+def test_the_default_seed_is_zero():
+    sensor = Sensor(n=1, resolution=[0.0], position_noise=[1.0])
+    draw = np.random.Generator(np.random.PCG64(0)).standard_normal(1)[0]
+    assert sensor.measure(0, [0.0], [0.0], [0.0])[0][0] == pytest.approx(draw, abs=1e-15)
+
+
+@pytest.mark.parametrize('name', ['cutoff_hz', 'position_noise', 'velocity_noise',
+                                  'effort_noise'])
+def test_each_setting_is_named_in_its_error(name):
+    with pytest.raises(ValueError, match=rf'^sensor {name} has 3 entries for 2 joints$'):
+        Sensor(n=2, resolution=[0.0], **{name: [1.0, 1.0, 1.0]})
+
+
+def test_make_sensor_passes_every_setting():
+    values = validate_section('plant', {
+        'joints': ['a', 'b'], 'sensor_resolution': [1e-5, 2e-5], 'sensor_velocity': 'difference',
+        'sensor_velocity_cutoff_hz': [30.0, 40.0], 'sensor_position_noise': [1e-4, 2e-4],
+        'sensor_velocity_noise': [0.01, 0.02], 'sensor_effort_noise': [0.5, 0.6],
+        'sensor_seed': 9, 'sensor_delay_steps': 3})
+    sensor = make_sensor(values)
+    assert sensor.n == 2 and sensor.resolution == [1e-5, 2e-5] and sensor.difference
+    assert sensor.cutoff_hz == [30.0, 40.0]
+    assert sensor.noise == [[1e-4, 2e-4], [0.01, 0.02], [0.5, 0.6]]
+    assert sensor.seed == 9 and sensor.delay_steps == 3
