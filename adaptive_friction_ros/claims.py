@@ -196,8 +196,8 @@ CLAIMS: tuple[Claim, ...] = (
           ('fig8', 'fig8_gradient'), _versus_baseline('fig8', 'fig8_gradient')),
     Claim('Encoder', '(ours) fig3a through 1e-5 m counts, finite-difference velocity, with '
           'the recommended settings', 'not in the paper',
-          'khat within 5 % from 1 s on, < 10 reversals/s, sse < 8x the exact fig3a',
-          ('fig3a_encoder', 'fig3a'), _real_sensor('fig3a_encoder', 'fig3a', 8.0)),
+          'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3a',
+          ('fig3a_encoder', 'fig3a'), _real_sensor('fig3a_encoder', 'fig3a', 3.0)),
     Claim('Velocity noise', '(ours) fig3e with 0.02 m/s velocity noise, with the recommended '
           'settings', 'not in the paper',
           'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3e',

@@ -9,8 +9,8 @@ with the recommended ones of the README's "Real sensors" section, scaled to the 
 
 * noise sd: estimator and controller ``v_eps`` = 4 sd, estimator ``k`` = 30, controller
   ``rest_push_min`` = 0.1 N;
-* resolution r: the estimator's ``velocity_estimate: difference``, ``v_eps`` = 2 r / dt
-  (two velocity quanta) in both, ``k`` = 40, ``rest_push_min`` = 0.1 N.
+* resolution r: the estimator's ``velocity_estimate: difference``, ``v_eps`` = 3 r / dt
+  (three velocity quanta) in both, ``k`` = 40, ``rest_push_min`` = 0.1 N.
 
 Per run: ``khat_max_rel_error_after_1s`` (max |khat - kc| / kc over t >= 1 s),
 ``steady_state_error`` and ``friction_reversals_per_s`` (metrics.json).  Prints one JSON
@@ -54,7 +54,7 @@ def encoder_settings(resolution: float, recommended: bool) -> list[str]:
         return []
     sets = [f'plant.sensor_resolution=[{resolution!r}]', 'plant.sensor_velocity=difference']
     if recommended:
-        eps = 2.0 * resolution / DT
+        eps = 3.0 * resolution / DT
         sets += ['estimator.k=[40.0]', 'estimator.velocity_estimate=difference',
                  f'estimator.v_eps=[{eps!r}]', f'controller.v_eps=[{eps!r}]',
                  'controller.rest_push_min=0.1']

@@ -2,7 +2,7 @@
 # velocity a finite difference of counts at 1 kHz (a velocity quantum of 0.01 m/s), as a
 # drive on a linear stage with an incremental optical scale reports it.  Recommended settings
 # (README, "Real sensors"): the estimator pairs the difference velocity with the mean of the
-# last two efforts (velocity_estimate: difference), counts |v| < 0.02 m/s (two quanta) as
+# last two efforts (velocity_estimate: difference), counts |v| < 0.03 m/s (three quanta) as
 # rest, and learns with k = 40 (the quantum moves khat by g'(|v|) * 0.01); the controller
 # takes the same dead zone and keeps its direction at rest for pushes under 0.1 N.
 # A ROS 2 params file: pass it to every node with --ros-args --params-file, or to `simulate`.
@@ -42,7 +42,7 @@ launcher:
     khat_initial: [0.0]
     khat_max: [10000.0]
     velocity_estimate: difference
-    v_eps: [0.02]
+    v_eps: [0.03]
 /**/controller:
   ros__parameters:
     joints: [joint1]
@@ -53,5 +53,5 @@ launcher:
     sign_mode: intent
     compensate: true
     effort_limit: [0.0]
-    v_eps: [0.02]
+    v_eps: [0.03]
     rest_push_min: 0.1
