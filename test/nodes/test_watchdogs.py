@@ -57,6 +57,11 @@ class Run:
     def state_times(self) -> list[float]:
         return self.probe.state_times
 
+    @property
+    def state_stamps(self) -> list[int]:
+        return [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                for m in self.probe.states]
+
     def start(self, name: str, *extra: str):
         self.procs[name] = self.guard.popen([executable(name), '--ros-args', '--params-file',
                                              SCENARIO, *extra], env=self.env)
@@ -111,20 +116,26 @@ def _converged(run):
     return lambda: len(run.probe.estimates) > 500 and abs(run.probe.estimates[-1][0] - 50.0) < 1.0
 
 
-def _kill_until_zero(run, name: str, values, times) -> float:
+def _kill_until_zero(run, name: str, values, times, stamps=None) -> float:
     """
     Kill node ``name``; return the time from the kill to the first of the zeros that last.
 
     ``values()``/``times()`` are the effort stream the probe watches and its arrival times;
-    the effort must end exactly zero and stay so (150 messages).
+    the effort must end exactly zero and stay so (150 messages).  With ``stamps()`` (the
+    messages' header stamps, ns of the system clock) the time is the zero's own stamp: what
+    the plant did, not when a busy Python probe got round to reading it.
     """
     values()   # the stream is live
+    killed_wall_ns = time.time_ns()
     killed = run.kill(name)
     n = len(values())
     run.wait(lambda: len(values()) > n + 150 and not any(values()[-150:]), 20.0,
              f'no lasting zero effort without the {name}')
     first_zero = n + _zero_from(values()[n:])
-    tripped = times()[first_zero] - killed
+    if stamps is None:
+        tripped = times()[first_zero] - killed
+    else:
+        tripped = (stamps()[first_zero] - killed_wall_ns) * 1e-9
     assert tripped <= TIMEOUT_S + 0.001 + SLACK_S, tripped
     return tripped
 
@@ -163,7 +174,8 @@ def test_controller_killed_plant_applies_zero(run):
     run.up('controller', 'estimator', 'reference', 'plant')
     run.wait(lambda: len(run.efforts) > 2000, 60.0, 'the loop did not run')
     run.wait(lambda: any(abs(e) > 1.0 for e in run.efforts[-50:]), 10.0, 'no applied effort')
-    tripped = _kill_until_zero(run, 'controller', lambda: run.efforts, lambda: run.state_times)
+    tripped = _kill_until_zero(run, 'controller', lambda: run.efforts, lambda: run.state_times,
+                               lambda: run.state_stamps)
     print(json.dumps({'controller_killed_to_zero_effort_s': tripped}))
 
 
