@@ -15,8 +15,10 @@ a message saying so, while no ``effort_commands`` publisher is matched), or with
 with ``autostart:=true``: at once (realtime), or once every topic is matched (lockstep).
 ``max_steps`` (> 0) ends a lockstep run after that many steps.  Realtime watchdog: while
 the last command is older than ``command_timeout`` (a dead controller), the plant applies
-zero effort, as an actuator drive's command timeout does.  The friction and effort limit
-parameters can be changed at run time (the state is kept); ``model`` is fixed.
+zero effort, as an actuator drive's command timeout does; realtime commands are read latest
+wins (KEEP_LAST 1), so no queue of a dead controller's commands can keep the watchdog fed.
+The friction and effort limit parameters can be changed at run time (the state is kept);
+``model`` is fixed.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from adaptive_friction_ros.core.topics import (CLOCK, EFFORT_COMMANDS, FRICTION_
 from adaptive_friction_ros.ros.diagnostics import STALE
 from adaptive_friction_ros.ros.loop_node import LoopNode
 from adaptive_friction_ros.ros.messages import ns_to_stamp, read_array
-from adaptive_friction_ros.ros.qos import clock_qos, publisher_qos, stream_qos
+from adaptive_friction_ros.ros.qos import clock_qos, command_qos, publisher_qos
 from adaptive_friction_ros.ros.runner import run_node
 from rclpy.clock import Clock as RosClock, ClockType
 from rosgraph_msgs.msg import Clock
@@ -76,7 +78,7 @@ class PlantNode(LoopNode):
         self.clock_writer = (self.create_writer(Clock, CLOCK, clock_qos(self.mode))
                              if lockstep else None)
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
-                                 stream_qos(self.mode))
+                                 command_qos(self.mode))
         self.create_service(Trigger, '~/start', self._on_start)
         self.cycle = None
         self._wait_timer = None

@@ -62,13 +62,24 @@ def _inject_during(launcher, ros_context, mode: str, *args):
     return sent, output
 
 
-def _check_counts(out_dir, sent) -> None:
+def _check_counts(out_dir, sent, *, latest_wins: tuple[str, ...] = ()) -> None:
+    """
+    Each node counts, by kind and topic, every bad message it received.
+
+    A reader in ``latest_wins`` (the realtime plant's KEEP_LAST 1 effort_commands) is only
+    handed the newest message: a bad one replaced by the next before it was taken never
+    reached the node, so it counts at most what was sent, and some of every kind.
+    """
     for node, topics in SUBSCRIBED.items():
         log = (out_dir / 'logs' / f'{node}.log').read_text()
         counted = rejected_on_exit(log)
         want = {key: n for key, n in sent.items() if key[0] in topics}
         assert want and sum(want.values()) >= ROUNDS, want
-        assert counted == want, (node, counted, want)
+        if node in latest_wins:
+            assert set(counted) == set(want), (node, counted, want)
+            assert all(0 < counted[key] <= want[key] for key in want), (node, counted, want)
+        else:
+            assert counted == want, (node, counted, want)
         assert 'refused to publish' not in log, log[-2000:]
 
 
@@ -99,7 +110,7 @@ def test_faults_never_reach_the_actuator_in_realtime(launcher, ros_context, tmp_
     assert code == 0, output
     out = tmp_path / 'faulty'
     sent, _ = _inject_during(launcher, ros_context, 'realtime', *args, '--out', out)
-    _check_counts(out, sent)
+    _check_counts(out, sent, latest_wins=('plant',))
     trace = Trace.load(out / 'trace.npz')
     assert np.all(np.isfinite(trace.u)) and float(np.max(np.abs(trace.u))) <= LIMIT
     assert np.all(np.isfinite(trace.x)) and np.all(np.isfinite(trace.khat))

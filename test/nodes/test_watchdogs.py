@@ -169,11 +169,9 @@ def test_plant_killed_then_restarted(run):
 
 @pytest.mark.ros
 @pytest.mark.slow
-# Known problem, not hidden: in 2 of 3 full fresh-clone runs of session 5 the lasting zero
-# came 1.0 / 2.0 s after the kill (alone it is 0.05 s every time).  The plant keeps taking
-# the dead controller's commands still queued for it (KEEP_LAST 1000 at 1 kHz: up to 1 s)
-# when it has fallen behind; the fix (bound a command's age, not its arrival) is open.
-@pytest.mark.flaky(reruns=2)
+# In session 5 this took 1.0-2.0 s in 2 of 3 full runs (0.05 s alone): the plant, behind its
+# input, worked through a KEEP_LAST 1000 queue of the dead controller's commands, each one
+# "fresh" to the watchdog on arrival.  The realtime plant now reads them latest-wins.
 @pytest.mark.parametrize('run', [('joint_states',)], indirect=True)
 def test_controller_killed_plant_applies_zero(run):
     for name in ('controller', 'estimator', 'reference', 'plant'):
