@@ -72,6 +72,7 @@ def make_reference(params: Mapping[str, Any]) -> Reference:
 
 def square_half_period(params: Mapping[str, Any]) -> float | None:
     """Return the half period of a square-wave reference (all joints square), else None."""
-    if params and all(s == 'square' for s in params.get('shape', [])):
+    shapes = params.get('shape') if params else None
+    if shapes and all(s == 'square' for s in shapes):
         return 0.5 * min(params['period'])
     return None

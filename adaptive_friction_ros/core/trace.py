@@ -57,8 +57,14 @@ class Trace:
         return mask
 
     def save(self, path: str | Path) -> Path:
-        """Write the trace to a compressed ``.npz`` file; return its path."""
+        """
+        Write the trace to a compressed ``.npz`` file; return the path written.
+
+        numpy appends ``.npz`` to a name without it; the path returned is the file's own.
+        """
         path = Path(path)
+        if path.suffix != '.npz':
+            path = path.with_name(path.name + '.npz')
         arrays = {name: getattr(self, name) for name in FIELDS}
         np.savez_compressed(path, t=self.t, **arrays,
                             header=np.array(json.dumps({

@@ -60,8 +60,10 @@ def test_square_half_period_is_half_the_shortest_period():
     assert square_half_period({'shape': ['square', 'square'], 'period': [3.0, 2.0]}) == 1.0
     assert square_half_period({'shape': ['square', 'sine'], 'period': [2.0, 2.0]}) is None
     assert square_half_period({}) is None
-    # no shapes listed: every (none) is square
-    assert square_half_period({'period': [4.0]}) == 2.0
+    # no shapes listed (a trace's meta without its reference section): not known square
+    assert square_half_period({'period': [4.0]}) is None
+    assert square_half_period({'shape': [], 'period': [4.0]}) is None
+    assert square_half_period({'shape': ['square'], 'period': [4.0]}) == 2.0
 
 
 def test_make_reference_reads_its_section():

@@ -135,6 +135,17 @@ def test_save_writes_the_arrays_and_a_json_header(tmp_path):
     assert trace.save(tmp_path / 'again.npz') == tmp_path / 'again.npz'
 
 
+def test_save_returns_the_file_numpy_wrote_for_a_name_without_npz(tmp_path):
+    trace = _two_joint()
+    out = trace.save(tmp_path / 'run')
+    assert out == tmp_path / 'run.npz' and out.is_file()
+    assert not (tmp_path / 'run').exists()
+    assert Trace.load(out).joints == ['shoulder', 'elbow']
+    # a dotted name that is not .npz gets the suffix appended, as numpy does
+    assert trace.save(tmp_path / 'fig3a.v2') == tmp_path / 'fig3a.v2.npz'
+    assert (tmp_path / 'fig3a.v2.npz').is_file()
+
+
 def test_load_reads_back_what_save_wrote(tmp_path):
     trace = _two_joint()
     back = Trace.load(str(trace.save(tmp_path / 'run.npz')))
