@@ -15,7 +15,9 @@ with the recommended ones of the README's "Real sensors" section, scaled to the 
 Per run: ``khat_max_rel_error_after_1s`` (max |khat - kc| / kc over t >= 1 s),
 ``steady_state_error`` and ``friction_reversals_per_s`` (metrics.json).  Prints one JSON
 object and, with ``--figure PNG``, draws the two panels (error and chatter against the
-sensor) the README shows.  About a minute here.
+sensor) the README shows.  ``delay`` holds the same figures for the shipped sensor
+scenarios at each whole-step measurement delay (``plant.sensor_delay_steps``).  About a
+minute and a half here.
 """
 
 from __future__ import annotations
@@ -34,6 +36,9 @@ from adaptive_friction_ros.simulator import simulate  # noqa: E402
 import numpy as np  # noqa: E402
 
 NOISE = (0.0, 0.005, 0.01, 0.02, 0.04)
+#: measurement delays, whole steps of 1 ms, on the shipped sensor scenarios (and fig3a exact)
+DELAY_STEPS = (0, 2, 5, 10, 20)
+DELAY_SCENARIOS = ('fig3a', 'fig3a_encoder', 'fig3e_noisy')
 RESOLUTION = (0.0, 1e-6, 1e-5, 3e-5, 1e-4)
 DT = 1e-3
 
@@ -121,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
                 for level in levels:
                     out[choice].append(figures_of(name, settings(level, choice == 'recommended')))
                     print(f'{name} {sweep} {level:g} {choice}', file=sys.stderr, flush=True)
+    results['delay_steps'] = DELAY_STEPS
+    results['delay'] = {name: [figures_of(name, [f'plant.sensor_delay_steps={d}'])
+                               for d in DELAY_STEPS] for name in DELAY_SCENARIOS}
     if opts.figure:
         draw(results, opts.figure)
     print(json.dumps(results, indent=1))

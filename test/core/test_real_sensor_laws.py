@@ -190,3 +190,21 @@ def test_difference_velocity_over_unequal_steps_weights_the_efforts_by_their_ste
     effort = (60.0 * 1e-3 + 90.0 * 3e-3) / 4e-3
     want2 = want1 + chord(0.6, 0.7) * ((effort - want1) * 2e-3 - 0.1)
     assert k2 == pytest.approx(want2, abs=1e-12)
+
+
+@pytest.mark.parametrize('name, kc', [('fig3a_encoder', 50.0), ('fig3e_noisy', 500.0)])
+def test_a_2ms_measurement_delay_keeps_the_sensor_scenarios_converged(name, kc):
+    """
+    The sensor delays x, v and the effort alike: the estimate stays within 5 % from 1 s on.
+
+    The Lyapunov update pairs each speed change with the effort over it, and a delay shifts
+    both together; only the controller acts late (README, "Real sensors").
+    """
+    from adaptive_friction_ros.core.metrics import compute_metrics
+    plain = simulate(load_scenario(name))
+    late = simulate(load_scenario(name, ['plant.sensor_delay_steps=2']))
+    # the delay is there: the first three reported states are the initial one
+    assert np.all(late.x[:3, 0] == late.x[0, 0]) and not np.array_equal(late.x, plain.x)
+    after = late.window(1.0)
+    assert np.max(np.abs(late.khat[after, 0] - kc)) < 0.05 * kc
+    assert compute_metrics(late, source='o', mode='o')['friction_reversals_per_s'][0] < 10.0
