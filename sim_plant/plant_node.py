@@ -6,7 +6,9 @@ Publishes ``joint_states`` (effort = effort applied over the last step) and
 (std_msgs/Float64MultiArray in joint order, as ros2_control's forward_command_controller).
 
 * ``mode:=realtime``: a fixed-rate cycle at ``rate_hz`` integrates the time elapsed since
-  the last cycle with the latest command held; stamps are the ROS time of the cycle.
+  the last cycle with the latest command held; stamps are the ROS time of the cycle.  With
+  a sensor model on, the plant steps a whole number of periods instead (as a drive samples
+  on its own clock), so a finite-difference velocity is never taken over a fraction of one.
 * ``mode:=lockstep``: publishes ``/clock`` and advances exactly one step of ``1/rate_hz``
   per received command (sim time, stamps = step time from 0).
 
@@ -188,9 +190,22 @@ class PlantNode(LoopNode):
     def _on_cycle(self) -> None:
         start = time.perf_counter_ns()
         now = self.get_clock().now().nanoseconds
-        self._step(self._fresh_command(), now - self._last_tick_ns)
-        self._last_tick_ns = now
-        self._publish()
+        u = self._fresh_command()
+        if self.sensor is None:
+            self._step(u, now - self._last_tick_ns)
+            self._last_tick_ns = now
+            self._publish()
+        else:
+            # A drive samples its encoder on its own clock.  A finite difference over the
+            # timer's uneven steps (30 us after a late cycle) would make the velocity quantum
+            # resolution / 30 us: the sensed plant steps a whole number of periods (the
+            # nearest, none for a cycle come early), one step and one sample per cycle, so a
+            # stall is one long step, not a burst of states.
+            due = (now - self._last_tick_ns + self.dt_ns // 2) // self.dt_ns
+            if due:
+                self._step(u, due * self.dt_ns)
+                self._last_tick_ns += due * self.dt_ns
+                self._publish()
         self.diagnostics.cost(start)
 
     def _step(self, u: list[float], dt_ns: int) -> None:

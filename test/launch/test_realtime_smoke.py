@@ -57,3 +57,29 @@ def test_realtime_fig3a(launcher, tmp_path, graph):
         cost = float(values['cycle_cost_p50_us'])
         assert 0.0 < cost <= float(values['cycle_cost_p99_us']), (name, values)
     print(f'\nrealtime fig3a {graph}: {timing}, cpu {graph_info["cpu_share"]}')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_realtime_encoder_samples_whole_periods_and_converges_like_lockstep(launcher, tmp_path):
+    """
+    fig3a_encoder in realtime: every state whole periods after the last, khat within 5 %.
+
+    The timer's uneven steps (one of 30 us after a late cycle) made the finite-difference
+    velocity's quantum resolution / 30 us = 0.33 m/s, and khat ended 10 % low (45 against
+    lockstep's 50.3); the sensed plant now steps whole periods, as a drive samples.  (Most
+    steps are one period; a stall is one step of several.)
+    """
+    out = tmp_path / 'out'
+    code, output = launcher.run('--scenario', 'fig3a_encoder', '--mode', 'realtime',
+                                '--duration', '8', '--compose', '--out', out, '--no-plots')
+    assert code == 0, output
+    trace = Trace.load(out / 'trace.npz')
+    steps = np.diff(trace.t) / 1e-3
+    assert steps.size > 1000 and np.all(steps >= 0.999999), steps.min()
+    assert np.max(np.abs(steps - np.round(steps))) < 1e-6, steps
+    assert np.mean(np.round(steps) == 1.0) > 0.5, np.bincount(np.round(steps).astype(int))
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert abs(metrics['khat_final'][0] - 50.0) <= 2.5, metrics['khat_final']
+    print(f'\nrealtime fig3a_encoder: khat {metrics["khat_final"]}, '
+          f't5 {metrics["khat_settling_time_s"]}, timing {metrics["timing"]}')

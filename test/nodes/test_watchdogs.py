@@ -20,9 +20,11 @@ for scheduling, so they fail on a watchdog that does not trip, not on a busy mac
 from __future__ import annotations
 
 import json
+import re
 import signal
 import time
 
+from adaptive_friction_ros.ros.loop_node import REJECT_LOG_INTERVAL_S
 from afr_graph import GraphProbe
 from afr_testing import executable, node_names, REPO_ROOT
 import pytest
@@ -116,29 +118,53 @@ def _converged(run):
     return lambda: len(run.probe.estimates) > 500 and abs(run.probe.estimates[-1][0] - 50.0) < 1.0
 
 
-def _kill_until_zero(run, name: str, values, times, stamps=None) -> float:
+def _warned_ns(log: str, node: str, after_ns: int, *, last: bool = False) -> int | None:
+    """Return the ROS log stamp (ns) of ``node``'s first (or last) "no fresh" warning after."""
+    stamps = [int(sec) * 1_000_000_000 + int(nsec.ljust(9, '0')[:9]) for sec, nsec in
+              re.findall(rf'\[WARN\] \[(\d+)\.(\d+)\] \[{node}\]: no fresh', log)]
+    stamps = [stamp for stamp in stamps if stamp > after_ns]
+    if not stamps:
+        return None
+    return stamps[-1] if last else stamps[0]
+
+
+def _kill_until_zero(run, name: str, values, times, stamps=None, warner=None) -> float:
     """
     Kill node ``name``; return the time from the kill to the first of the zeros that last.
 
     ``values()``/``times()`` are the effort stream the probe watches and its arrival times;
     the effort must end exactly zero and stay so (150 messages).  With ``stamps()`` (the
     messages' header stamps, ns of the system clock) the time is the zero's own stamp: what
-    the plant did, not when a busy Python probe got round to reading it.
+    the plant did, not when a busy Python probe got round to reading it.  Commands carry no
+    stamp: with ``warner`` (the node that must zero them) the time is that of its "no fresh
+    ... zero effort" warning in its log (the line's ROS time stamp), for the same reason.
     """
     values()   # the stream is live
+    if warner is not None:
+        # the node logs one watchdog line per REJECT_LOG_INTERVAL_S (a start-up trip, before
+        # every input had come, may have taken the current one): kill once it is over
+        run.wait(lambda: time.time_ns() - (_warned_ns(run.guard.output(run.procs[warner]),
+                                                      warner, 0, last=True) or 0)
+                 > (REJECT_LOG_INTERVAL_S + 0.5) * 1e9, 20.0, 'the log interval')
     killed_wall_ns = time.time_ns()
     killed = run.kill(name)
     n = len(values())
     run.wait(lambda: len(values()) > n + 150 and not any(values()[-150:]), 20.0,
              f'no lasting zero effort without the {name}')
     first_zero = n + _zero_from(values()[n:])
-    if stamps is None:
-        tripped = times()[first_zero] - killed
-    else:
+    if stamps is not None:
         tripped = (stamps()[first_zero] - killed_wall_ns) * 1e-9
+    elif warner is not None:
+        warned = _warned_ns(run.guard.output(run.procs[warner]), warner, killed_wall_ns)
+        assert warned is not None, run.guard.output(run.procs[warner])[-2000:]
+        tripped = (warned - killed_wall_ns) * 1e-9
+    else:
+        tripped = times()[first_zero] - killed
+    # the last non-zero values after the kill, with their times from it (s)
+    since = ([(st - killed_wall_ns) * 1e-9 for st in stamps()] if stamps else
+             [t - killed for t in times()])
     assert tripped <= TIMEOUT_S + 0.001 + SLACK_S, (tripped, [
-        (round((st - killed_wall_ns) * 1e-9, 4), v) for st, v in
-        zip((stamps() if stamps else times())[n:], values()[n:]) if v != 0.0][-5:])
+        (round(t, 4), v) for t, v in zip(since[n:], values()[n:]) if v != 0.0][-5:])
     return tripped
 
 
@@ -151,7 +177,8 @@ def test_plant_killed_then_restarted(run):
     run.wait(_converged(run), 60.0, 'khat did not converge to kc = 50')
     run.wait(lambda: any(abs(c) > 1.0 for c in run.cmds[-50:]), 10.0, 'no effort')
     # from the kill (the plant's last state was sent before it) to the first zero received
-    tripped = _kill_until_zero(run, 'plant', lambda: run.cmds, lambda: run.cmd_times)
+    tripped = _kill_until_zero(run, 'plant', lambda: run.cmds, lambda: run.cmd_times,
+                               warner='controller')
     from diagnostic_msgs.msg import DiagnosticStatus
     run.wait(lambda: run.probe.diagnostics.get('/controller')
              and run.probe.diagnostics['/controller'][-1][2] == DiagnosticStatus.STALE, 5.0,
