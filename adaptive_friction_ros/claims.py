@@ -139,6 +139,22 @@ def _real_sensor(name: str, exact: str, sse_ratio: float) -> Callable[[Mapping[s
     return check
 
 
+def _arm_encoder(runs: Mapping[str, Run]) -> Finding:
+    """Check fig5_encoder: both joints settle within 2 s, few reversals, the arm's RMS."""
+    run = runs['fig5_encoder']
+    t5 = run.metrics['khat_settling_time_s']
+    flips = run.metrics['friction_reversals_per_s']
+    ours = run.rms_window(5.0, 10.0)
+    base = runs['fig5_nocomp'].rms_window(5.0, 10.0)
+    ok = all(v is not None and v < 2.0 for v in t5) \
+        and all(f is not None and f < REVERSALS_BOUND for f in flips) \
+        and all(a < 0.3 * b for a, b in zip(ours, base))
+    return Finding('t5 ' + ' / '.join(_fmt(v) for v in t5) + ' s, '
+                   + ' / '.join(_fmt(f) for f in flips) + ' reversals/s, RMS E [5,10] s '
+                   + ' / '.join(f'{a:.3g}' for a in ours) + ' vs '
+                   + ' / '.join(f'{b:.3g}' for b in base) + ' uncompensated', ok)
+
+
 #: RMS e [15, 30] s that EQUATIONS.md section 5 expects of the periodic laws, and the margin
 #: our criterion allows above it (the finer step of ``--dt 1e-4`` only lowers the error).
 PERIODIC_EXPECTED = {'fig6': 1.5e-4, 'fig8': 2.4e-4}
@@ -202,4 +218,8 @@ CLAIMS: tuple[Claim, ...] = (
           'settings', 'not in the paper',
           'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3e',
           ('fig3e_noisy', 'fig3e'), _real_sensor('fig3e_noisy', 'fig3e', 3.0)),
+    Claim('Arm encoders', '(ours) fig5_fast through 2^16-count encoders, finite-difference '
+          'velocity, with the recommended settings', 'not in the paper',
+          't5 < 2 s and < 10 reversals/s, both joints; RMS E [5,10] s < 0.3x uncompensated',
+          ('fig5_encoder', 'fig5_nocomp'), _arm_encoder),
 )
