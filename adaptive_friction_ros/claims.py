@@ -214,6 +214,10 @@ CLAIMS: tuple[Claim, ...] = (
           'the recommended settings', 'not in the paper',
           'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3a',
           ('fig3a_encoder', 'fig3a'), _real_sensor('fig3a_encoder', 'fig3a', 3.0)),
+    Claim('Velocity noise', '(ours) fig3a with 0.02 m/s velocity noise, with the recommended '
+          'settings', 'not in the paper',
+          'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3a',
+          ('fig3a_noisy', 'fig3a'), _real_sensor('fig3a_noisy', 'fig3a', 3.0)),
     Claim('Velocity noise', '(ours) fig3e with 0.02 m/s velocity noise, with the recommended '
           'settings', 'not in the paper',
           'khat within 5 % from 1 s on, < 10 reversals/s, sse < 3x the exact fig3e',

@@ -24,7 +24,7 @@ from adaptive_friction_ros.simulator import simulate
 SCENARIOS = (
     'fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c', 'fig4e',
     'fig5', 'fig5_nocomp', 'fig5_fast', 'fig6', 'fig6_gradient', 'fig8', 'fig8_gradient',
-    'fig3a_encoder', 'fig3e_noisy', 'fig5_encoder',
+    'fig3a_encoder', 'fig3a_noisy', 'fig3e_noisy', 'fig5_encoder',
 )
 
 #: Comparison figures: file stem -> (scenarios, what, title).

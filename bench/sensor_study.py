@@ -7,8 +7,9 @@ model at each velocity-noise level (standard deviation, m/s, seed 1) and each en
 resolution (m, finite-difference velocity), twice: with the paper's literal settings, and
 with the recommended ones of the README's "Real sensors" section, scaled to the sensor:
 
-* noise sd: estimator and controller ``v_eps`` = 4 sd, estimator ``k`` = 30, controller
-  ``rest_push_min`` = 0.1 N;
+* noise sd: estimator and controller ``v_eps`` = 4 sd; for fig3a (kc 50) estimator
+  ``k`` = 40, ``mu`` = 0.3 and controller ``rest_push_min`` = 0.07 N (fig3a_noisy), for
+  fig3e (kc 500) ``k`` = 30, ``mu`` = 1 and 0.1 N (fig3e_noisy);
 * resolution r: the estimator's ``velocity_estimate: difference``, ``v_eps`` = 3 r / dt
   (three velocity quanta) in both, ``k`` = 40, ``rest_push_min`` = 0.1 N.
 
@@ -38,22 +39,27 @@ import numpy as np  # noqa: E402
 NOISE = (0.0, 0.005, 0.01, 0.02, 0.04)
 #: measurement delays, whole steps of 1 ms, on the shipped sensor scenarios (and fig3a exact)
 DELAY_STEPS = (0, 2, 5, 10, 20)
-DELAY_SCENARIOS = ('fig3a', 'fig3a_encoder', 'fig3e_noisy')
+DELAY_SCENARIOS = ('fig3a', 'fig3a_encoder', 'fig3a_noisy', 'fig3e_noisy')
 RESOLUTION = (0.0, 1e-6, 1e-5, 3e-5, 1e-4)
 DT = 1e-3
 
 
-def noise_settings(sd: float, recommended: bool) -> list[str]:
+#: the recommended gains against velocity noise: (k, mu, rest_push_min) per scenario
+NOISE_GAINS = {'fig3a': (40.0, 0.3, 0.07), 'fig3e': (30.0, 1.0, 0.1)}
+
+
+def noise_settings(sd: float, recommended: bool, name: str) -> list[str]:
     """Return the ``--set`` overrides of one noise level."""
     sets = [f'plant.sensor_velocity_noise=[{sd!r}]', 'plant.sensor_seed=1']
     if recommended and sd > 0.0:
         eps = 4.0 * sd
-        sets += ['estimator.k=[30.0]', f'estimator.v_eps=[{eps!r}]',
-                 f'controller.v_eps=[{eps!r}]', 'controller.rest_push_min=0.1']
+        k, mu, push = NOISE_GAINS[name]
+        sets += [f'estimator.k=[{k!r}]', f'estimator.mu=[{mu!r}]', f'estimator.v_eps=[{eps!r}]',
+                 f'controller.v_eps=[{eps!r}]', f'controller.rest_push_min={push!r}']
     return sets
 
 
-def encoder_settings(resolution: float, recommended: bool) -> list[str]:
+def encoder_settings(resolution: float, recommended: bool, name: str) -> list[str]:
     """Return the ``--set`` overrides of one encoder resolution."""
     if resolution == 0.0:
         return []
@@ -124,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
             for choice in ('literal', 'recommended'):
                 out[choice] = []
                 for level in levels:
-                    out[choice].append(figures_of(name, settings(level, choice == 'recommended')))
+                    out[choice].append(figures_of(name, settings(level, choice == 'recommended',
+                                                                name)))
                     print(f'{name} {sweep} {level:g} {choice}', file=sys.stderr, flush=True)
     results['delay_steps'] = DELAY_STEPS
     results['delay'] = {name: [figures_of(name, [f'plant.sensor_delay_steps={d}'])

@@ -20,7 +20,8 @@ KEYS = {'scenario', 'source', 'mode', 'duration_s', 'dt_s', 'joints', 'rms_error
         'friction_reversals_per_s', 'effort_hf_rms'}
 DESIGN_NAMES = ['fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c',
                 'fig4e', 'fig5', 'fig5_nocomp', 'fig5_fast', 'fig6', 'fig6_gradient', 'fig8',
-                'fig8_gradient', 'fig3a_encoder', 'fig3e_noisy', 'fig5_encoder']
+                'fig8_gradient', 'fig3a_encoder', 'fig3a_noisy', 'fig3e_noisy',
+                'fig5_encoder']
 
 
 def _env() -> dict[str, str]:

@@ -208,3 +208,16 @@ def test_a_2ms_measurement_delay_keeps_the_sensor_scenarios_converged(name, kc):
     after = late.window(1.0)
     assert np.max(np.abs(late.khat[after, 0] - kc)) < 0.05 * kc
     assert compute_metrics(late, source='o', mode='o')['friction_reversals_per_s'][0] < 10.0
+
+
+@pytest.mark.parametrize('seed', [1, 2, 3])
+def test_fig3a_noisy_meets_its_claim_on_other_noise_draws(seed):
+    """Not one lucky draw: within 5 % from 1 s on, < 10 reversals/s, sse < 3x fig3a's."""
+    from adaptive_friction_ros.core.metrics import compute_metrics
+    exact = compute_metrics(simulate(load_scenario('fig3a')), source='o', mode='o')
+    tr = simulate(load_scenario('fig3a_noisy', [f'plant.sensor_seed={seed}']))
+    m = compute_metrics(tr, source='o', mode='o')
+    after = tr.window(1.0)
+    assert np.max(np.abs(tr.khat[after, 0] - 50.0)) < 2.5
+    assert m['friction_reversals_per_s'][0] < 10.0
+    assert m['steady_state_error'][0] < 3.0 * exact['steady_state_error'][0]
