@@ -130,8 +130,8 @@ def main(argv: list[str] | None = None) -> int:
             for choice in ('literal', 'recommended'):
                 out[choice] = []
                 for level in levels:
-                    out[choice].append(figures_of(name, settings(level, choice == 'recommended',
-                                                                name)))
+                    sets = settings(level, choice == 'recommended', name)
+                    out[choice].append(figures_of(name, sets))
                     print(f'{name} {sweep} {level:g} {choice}', file=sys.stderr, flush=True)
     results['delay_steps'] = DELAY_STEPS
     results['delay'] = {name: [figures_of(name, [f'plant.sensor_delay_steps={d}'])
