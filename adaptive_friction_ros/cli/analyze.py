@@ -6,6 +6,10 @@ per-step trace (joints matched by name), writes ``DIR/metrics.json`` (source "ba
 PNG figures and, with ``--csv``, ``DIR/trace.csv`` (one row per step: ``t`` in s, then
 ``x, v, xd, khat, kc, u`` of each joint).  Progress goes to stderr; bad input gives a
 one-line error and exit status 2.  Also runs as ``python -m adaptive_friction_ros.cli.analyze``.
+
+``analyze BAG --estimate [--scenario NAME] [--set estimator.p=v ...] [--grid key=a:b:step |
+key=v1,v2 ...] [--joints A,B]`` estimates the friction from the recorded joint states
+instead (:mod:`adaptive_friction_ros.cli.estimate`).
 """
 
 from __future__ import annotations
@@ -34,6 +38,21 @@ def _parser() -> argparse.ArgumentParser:
                    help='also write DIR/trace.csv with the aligned per-step traces')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     p.add_argument('--quiet', '-q', action='store_true', help='no progress on stderr')
+    e = p.add_argument_group('estimating friction from the recorded joint states')
+    e.add_argument('--estimate', action='store_true',
+                   help='replay /joint_states (position, velocity, effort) through the '
+                   'estimator offline: khat per joint, its final value and spread')
+    e.add_argument('--scenario', metavar='NAME|FILE', default=None,
+                   help="the estimator's settings and model (default: the bag's scenario)")
+    e.add_argument('--set', metavar='estimator.param=value', action='append', default=[],
+                   help='override an estimator parameter (repeatable)')
+    e.add_argument('--grid', metavar='key=start:stop:step|key=v1,v2', action='append',
+                   default=[], help='sweep an estimator parameter (repeatable: the product)')
+    e.add_argument('--joints', metavar='A,B', default=None,
+                   help="the bag's joints to use, in the estimator's joint order (default: "
+                   "the scenario's joint names)")
+    e.add_argument('--loop', action='store_true',
+                   help='run one estimator object per setting (no batch over settings)')
     return p
 
 
@@ -140,11 +159,19 @@ def analyze(bag: str | Path, out: str | Path, *, csv: bool = False, plots: bool 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``analyze`` executable; returns the exit status."""
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
     from adaptive_friction_ros.bag import BagError, BagWarning
     bag = Path(args.bag)
     out = Path(args.out) if args.out else bag.parent / f'{bag.name.removesuffix(".mcap")}' \
         '_analysis'
+    if args.estimate:
+        from adaptive_friction_ros.cli.estimate import run_estimate
+        return run_estimate(args, bag, out, _Progress(f'reading {bag.name}', not args.quiet))
+    if args.set or args.grid or args.scenario or args.joints or args.loop:
+        print('analyze: error: --scenario, --set, --grid, --joints and --loop need --estimate',
+              file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     progress = _Progress(f'reading {bag.name}', not args.quiet)
     try:
