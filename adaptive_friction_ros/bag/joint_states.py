@@ -35,7 +35,8 @@ class RecordedStates:
     """
     A bag's joint states by name: stamps (int ns, sorted), every joint's arrays, the truth.
 
-    ``position``, ``velocity``, ``effort`` map a joint name to its array over the states
+    ``names`` lists every joint of the states in the order first logged.  ``position``,
+    ``velocity``, ``effort`` map a joint name to its array over the states
     (m or rad, m/s or rad/s, N or N m; NaN where a state did not carry the joint or the
     field).  ``truth`` maps a joint name to its true kc per state (NaN where none was
     logged); it is empty when the bag has no ``/plant/friction_truth``.
