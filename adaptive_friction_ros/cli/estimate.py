@@ -10,7 +10,8 @@ order); the bag may list more joints, in any order.  The estimator never sees kc
 plant's section is not used, and ``/plant/friction_truth`` only scores the result.
 
 Writes ``DIR/estimate.json`` (per setting and joint: the final khat, its spread = the
-standard deviation over the last 10 % of the states, the error against the truth), and
+standard deviation over the last 10 % of the states, the error against the truth and the
+settling time t5 after which khat stays within 5 % of it), and
 ``DIR/estimate.csv`` (the same, one row per setting), ``DIR/estimate_khat.npz`` (t, khat per
 setting, truth) and the figure ``DIR/estimate_khat.png``.
 """
@@ -25,10 +26,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ['EstimateError', 'estimate', 'setting_overrides', 'SPREAD_FRACTION']
+__all__ = ['EstimateError', 'estimate', 'setting_overrides', 'settling_times', 'run_estimate',
+           'SPREAD_FRACTION', 'SETTLING_BAND']
 
 #: The spread of the estimate is its standard deviation over this last fraction of the run.
 SPREAD_FRACTION = 0.1
+#: The settling band of the estimate around the truth (as metrics.json's).
+SETTLING_BAND = 0.05
 
 
 class EstimateError(ValueError):
@@ -90,6 +94,28 @@ def _spread(khat: np.ndarray) -> np.ndarray:
     return khat[:, k - tail:].std(axis=1)
 
 
+def settling_times(t: np.ndarray, khat: np.ndarray, truth: np.ndarray) -> list[list]:
+    """
+    Return per setting and joint the time after which |khat - kc| <= 5 % kc for good (s).
+
+    The rule of metrics.json's ``khat_settling_time_s``; None where the end is outside the
+    band (or the truth is not known there).
+    """
+    band = SETTLING_BAND * np.abs(truth)
+    out = []
+    for i in range(khat.shape[0]):
+        row = []
+        for j in range(khat.shape[2]):
+            inside = np.abs(khat[i, :, j] - truth[:, j]) <= band[:, j]
+            if not inside[-1]:
+                row.append(None)
+                continue
+            outside = np.nonzero(~inside)[0]
+            row.append(float(t[outside[-1] + 1]) if outside.size else float(t[0]))
+        out.append(row)
+    return out
+
+
 def estimate(bag: str | Path, out: str | Path, *, scenario: str | None = None,
              fixed: Sequence[str] = (), grid: Sequence[str] = (),
              joints: Sequence[str] | None = None, batch: bool = True, plots: bool = True,
@@ -121,6 +147,7 @@ def estimate(bag: str | Path, out: str | Path, *, scenario: str | None = None,
         finite = np.isfinite(truth).all(axis=1)
         kc_final = truth[finite][-1] if finite.any() else None
     final, spread = result.khat[:, -1], _spread(result.khat)
+    settle = settling_times(t, result.khat, truth) if truth is not None else None
     rows = []
     for i, combo in enumerate(combos):
         err = None if kc_final is None else [
@@ -128,7 +155,7 @@ def estimate(bag: str | Path, out: str | Path, *, scenario: str | None = None,
             for j in range(len(bag_joints))]
         rows.append({'values': dict(combo), 'method': result.methods[i],
                      'khat_final': final[i].tolist(), 'khat_spread': spread[i].tolist(),
-                     'error_pct': err})
+                     'error_pct': err, 'settling_s': None if settle is None else settle[i]})
     summary = {
         'bag': str(bag), 'scenario': base.name, 'mode': rec.mode, 'states': int(len(t)),
         'duration_s': float(t[-1]) if len(t) else 0.0, 'joints': bag_joints,
@@ -158,15 +185,18 @@ def _write(out: Path, summary: dict, t: np.ndarray, khat: np.ndarray,
         writer = csv.writer(fh)
         header = ['setting'] + summary['swept'] + ['method']
         for j in joints:
-            header += [f'khat_final_{j}', f'khat_spread_{j}', f'kc_{j}', f'error_pct_{j}']
+            header += [f'khat_final_{j}', f'khat_spread_{j}', f'kc_{j}', f'error_pct_{j}',
+                       f'settling_s_{j}']
         writer.writerow(header)
         kc = summary['kc_final']
         for i, row in enumerate(summary['settings']):
             line = [i] + [_text(row['values'][k]) for k in summary['swept']] + [row['method']]
             for j in range(len(joints)):
                 err = row['error_pct'][j] if row['error_pct'] else None
+                settle = row['settling_s'][j] if row['settling_s'] else None
                 line += [repr(row['khat_final'][j]), repr(row['khat_spread'][j]),
-                         '' if kc is None else repr(kc[j]), '' if err is None else repr(err)]
+                         '' if kc is None else repr(kc[j]), '' if err is None else repr(err),
+                         '' if settle is None else repr(settle)]
             writer.writerow(line)
     np.savez_compressed(files[2], t=t, khat=khat,
                         truth=truth if truth is not None else np.zeros((0, len(joints))))
@@ -191,10 +221,13 @@ def table(summary: dict) -> list[str]:
     for row in summary['settings']:
         for j, name in enumerate(summary['joints']):
             err = row['error_pct'][j] if row['error_pct'] else None
+            settle = row['settling_s'][j] if row['settling_s'] else None
             lines.append(f'  {_label(row)}  {name}: khat_final {row["khat_final"][j]:.6g}  '
                          f'spread {row["khat_spread"][j]:.3g}'
                          + ('' if kc is None else f'  kc {kc[j]:.6g}')
-                         + ('' if err is None else f'  error {err:+.3f} %'))
+                         + ('' if err is None else f'  error {err:+.3f} %')
+                         + ('' if kc is None else '  t5 ' + (
+                             'never' if settle is None else f'{settle:.3g} s')))
     return lines
 
 

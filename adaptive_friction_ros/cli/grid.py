@@ -7,7 +7,8 @@ Pure parsing (no parameter tables, no I/O), shared by the tools that run many se
   when it falls on the grid (within 1e-9 of a step); the values are
   ``start + i * step`` (no accumulated rounding);
 * ``estimator.mu=0.5,1,2`` and ``estimator.shape=power,exponential`` are lists (a value
-  that reads as a number is a float, else it stays a word);
+  that reads as a number is a float, else it stays a word); a per-joint value is a
+  bracketed list, ``estimator.k=[10,100],[150,100]`` (numbers, one per joint);
 * several ``--grid`` options span their product, in the order given (the last key varies
   fastest); a key given twice is an error.
 
@@ -60,6 +61,35 @@ def _value(text: str) -> Any:
     return value if math.isfinite(value) else text
 
 
+def _items(spec: str, option: str) -> list[str]:
+    """Split a list at the commas outside brackets."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(spec):
+        if ch == '[':
+            depth += 1
+        elif ch == ']':
+            depth -= 1
+            if depth < 0:
+                break
+        elif ch == ',' and depth == 0:
+            items.append(spec[start:i].strip())
+            start = i + 1
+    if depth != 0:
+        raise GridError(f'--grid {option}: unbalanced brackets in {spec!r}')
+    items.append(spec[start:].strip())
+    return items
+
+
+def _item(text: str, option: str) -> Any:
+    """Return one list item: a per-joint list of numbers, a float or a word."""
+    if not text.startswith('['):
+        return _value(text)
+    inner = text[1:-1] if text.endswith(']') else None
+    if inner is None or '[' in inner or not inner.strip():
+        raise GridError(f'--grid {option}: a per-joint value is [v1,v2,...], got {text!r}')
+    return [_number(part.strip(), option) for part in inner.split(',')]
+
+
 def _range(spec: str, option: str) -> tuple[float, ...]:
     parts = spec.split(':')
     if len(parts) != 3 or not all(p.strip() for p in parts):
@@ -84,13 +114,13 @@ def parse_axis(option: str) -> GridAxis:
         raise GridError(f'--grid {option}: the key must be section.param, e.g. estimator.k')
     if not spec:
         raise GridError(f'--grid {option}: empty grid (no values)')
-    if ':' in spec:
+    if ':' in spec and '[' not in spec:
         values: tuple[Any, ...] = _range(spec, option)
     else:
-        items = [item.strip() for item in spec.split(',')]
+        items = _items(spec, option)
         if not all(items):
             raise GridError(f'--grid {option}: an empty value in the list {spec!r}')
-        values = tuple(_value(item) for item in items)
+        values = tuple(_item(item, option) for item in items)
     return GridAxis(key, values)
 
 

@@ -16,6 +16,8 @@ import json
 from adaptive_friction_ros.bag import BagWriter, DEFAULT_TOPICS, typestore
 from adaptive_friction_ros.bag.from_trace import write_trace_bag
 from adaptive_friction_ros.cli.analyze import main
+from adaptive_friction_ros.cli.estimate import settling_times
+from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.simulator import simulate
 import numpy as np
@@ -75,6 +77,9 @@ def test_fig3a_bag_gives_kc_within_1_percent(bags, capsys, tmp_path):
     assert summary['scenario'] == 'fig3a' and summary['joints'] == ['joint1']
     assert summary['kc_final'] == [50.0] and summary['states'] == 10000
     assert abs(summary['settings'][0]['khat_final'][0] - 50.0) < 0.5
+    # the scenario's own gains replay the loop's estimate: metrics.json's settling time
+    metrics = compute_metrics(_trace('fig3a')[1], source='offline', mode='offline')
+    assert summary['settings'][0]['settling_s'] == metrics['khat_settling_time_s']
     assert 'error' in stdout and 'fig3a: 10000 states' in stdout
     for name in ('estimate.json', 'estimate.csv', 'estimate_khat.npz', 'estimate_khat.png'):
         assert (tmp_path / 'a' / name).is_file()
@@ -142,6 +147,15 @@ def test_the_truth_only_scores(bags, capsys, tmp_path):
     np.testing.assert_array_equal(khat_wrong, khat)
     assert wrong['kc_final'] == [100.0]
     assert wrong['settings'][0]['error_pct'][0] == pytest.approx(-50.0, abs=0.5)
+
+
+def test_settling_times_by_hand():
+    t = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    truth = np.full((5, 1), 100.0)
+    khat = np.array([[0.0, 96.0, 106.0, 104.0, 100.0],      # settles at 0.3 s
+                     [96.0, 97.0, 98.0, 99.0, 100.0],       # inside from the start
+                     [0.0, 100.0, 100.0, 100.0, 94.0]])[:, :, None]  # leaves at the end
+    assert settling_times(t, khat, truth) == [[0.3], [0.0], [None]]
 
 
 def _bag_without_effort(path):

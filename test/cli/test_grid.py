@@ -30,6 +30,12 @@ def test_single_value_range_and_lists():
     assert parse_axis('estimator.shape=power,exponential').values == ('power', 'exponential')
 
 
+def test_per_joint_values_in_brackets():
+    assert parse_axis('estimator.k=[10,100], [150, 100.5]').values == ([10.0, 100.0],
+                                                                       [150.0, 100.5])
+    assert parse_axis('estimator.k=[10,100],7').values == ([10.0, 100.0], 7.0)
+
+
 def test_product_order_last_key_fastest():
     axes = parse_axes(['estimator.k=1,2', 'estimator.shape=power,exponential'])
     assert settings(axes) == [
@@ -53,6 +59,10 @@ def test_product_order_last_key_fastest():
     ('estimator.k=a:300:1', 'not a number'),
     ('estimator.k=0:nan:1', 'not a finite number'),
     (f'estimator.k=0:{MAX_RANGE}:1', 'more than'),
+    ('estimator.k=[10,100', 'unbalanced brackets'),
+    ('estimator.k=[10,x]', 'not a number'),
+    ('estimator.k=[]', 'per-joint value'),
+    ('estimator.k=[1,[2]]', 'per-joint value'),
 ])
 def test_bad_options_are_one_line_errors(option, needle):
     with pytest.raises(GridError) as err:
