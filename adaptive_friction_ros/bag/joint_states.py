@@ -154,4 +154,3 @@ def read_joint_states(bag: str | os.PathLike, *,
                 table[row] = values[i]
         rec.truth = {j: table[:, c] for c, j in enumerate(truth_names)}
     return rec
-

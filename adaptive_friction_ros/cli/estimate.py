@@ -43,8 +43,8 @@ def _text(value: Any) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def setting_overrides(fixed: Sequence[str], grid: Sequence[str]) -> tuple[list[str],
-                                                                           list[dict]]:
+def setting_overrides(fixed: Sequence[str],
+                      grid: Sequence[str]) -> tuple[list[str], list[dict]]:
     """
     Return (the --set overrides, one {key: value} per grid setting) for the estimator.
 
@@ -160,7 +160,7 @@ def estimate(bag: str | Path, out: str | Path, *, scenario: str | None = None,
         'bag': str(bag), 'scenario': base.name, 'mode': rec.mode, 'states': int(len(t)),
         'duration_s': float(t[-1]) if len(t) else 0.0, 'joints': bag_joints,
         'estimator_joints': est_joints, 'bag_joint_names': rec.names, 'set': fixed_list,
-        'swept': [a for a in combos[0]] if combos else [],
+        'swept': list(combos[0]) if combos else [],
         'kc_final': None if kc_final is None else kc_final.tolist(),
         'spread': f'std of khat over the last {SPREAD_FRACTION:.0%} of the states',
         'methods': {m: result.methods.count(m) for m in sorted(set(result.methods))},

@@ -11,9 +11,10 @@ that see motion converge to the friction the states were recorded with, without 
 
 :func:`replay` runs S settings (validated estimator sections) over the same states: the
 settings of the Lyapunov law that share everything but the shapes, gains, initial estimate
-and bound run as one :class:`~.lyapunov_batch.LyapunovBatch` (numpy over settings); any other
-(another law, the ``difference`` velocity estimate, ``batch=False``) runs one estimator
-object per setting, step by step.  A gap between states longer than ``gap_ns`` (the
+and bound run as one :class:`~.lyapunov_batch.LyapunovBatch` (numpy over settings, from
+:data:`BATCH_MIN` settings on); any other (another law, the ``difference`` velocity
+estimate, a lone setting, ``batch=False``) runs one estimator object per setting, step by
+step.  A gap between states longer than ``gap_ns`` (the
 estimator node's ``state_timeout`` in realtime) is not integrated, as in the node: the law
 restarts from the current estimate.  Laws that need the reference are refused.
 """
@@ -28,7 +29,10 @@ from adaptive_friction_ros.core.lyapunov_batch import batch_key, LyapunovBatch
 from adaptive_friction_ros.core.timebase import seconds
 import numpy as np
 
-__all__ = ['ReplayError', 'Replay', 'replay', 'replay_times', 'replay_one']
+__all__ = ['ReplayError', 'Replay', 'replay', 'replay_times', 'replay_one', 'BATCH_MIN']
+
+#: The fewest settings run as a batch (one setting is quicker as one estimator object).
+BATCH_MIN = 2
 
 
 class ReplayError(ValueError):
@@ -106,9 +110,10 @@ def replay(sections: Sequence[Mapping[str, Any]], stamps_ns: np.ndarray, x: np.n
         groups.setdefault(key if key is not None else ('loop', i), []).append(i)
     done = 0
     for key, members in groups.items():
-        if key[0] == 'loop':
-            khat[members[0]] = replay_one(sections[members[0]], t, dt, restart, x, v, u)
-            methods[members[0]] = 'loop'
+        if key[0] == 'loop' or len(members) < BATCH_MIN:
+            for i in members:
+                khat[i] = replay_one(sections[i], t, dt, restart, x, v, u)
+                methods[i] = 'loop'
         else:
             khat[members] = LyapunovBatch([sections[i] for i in members]).run(
                 dt, x, v, u, restart)

@@ -46,10 +46,11 @@ def test_replay_reproduces_the_closed_loops_estimate(name):
     t, dt, restart = replay_times(stamps)
     got = replay_one(scenario.params['estimator'], t, dt, restart, x, v, u)
     assert np.array_equal(got, np.asarray(trace.khat))
-    batched = replay([scenario.params['estimator']], stamps, x, v, u)
-    np.testing.assert_allclose(batched.khat[0], trace.khat, rtol=1e-12, atol=1e-9)
+    assert replay([scenario.params['estimator']], stamps, x, v, u).methods == ['loop']
+    batched = replay([scenario.params['estimator']] * 2, stamps, x, v, u)
+    np.testing.assert_allclose(batched.khat[1], trace.khat, rtol=1e-12, atol=1e-9)
     expected = 'loop' if name == 'fig3a_encoder' else 'batch'   # difference velocity
-    assert batched.methods == [expected]
+    assert batched.methods == [expected] * 2
 
 
 @pytest.mark.parametrize('name', ['fig3a', 'fig3e', 'fig4c', 'fig5'])
@@ -130,8 +131,8 @@ def test_error_recursion_on_states_integrated_here():
     for i in range(1, steps):             # the effort over the step ending at t_i
         u[i] = kc + 1.5 * m * math.cos(3.0 * i * dt)
         v[i] = v[i - 1] + (u[i] - kc) * dt / m
-    section = validate_section('estimator', {'law': 'lyapunov', 'mass': m, 'shape': ['exponential'],
-                                             'k': [k], 'mu': [mu]})
+    section = validate_section('estimator', {'law': 'lyapunov', 'mass': m,
+                                             'shape': ['exponential'], 'k': [k], 'mu': [mu]})
     stamps = np.arange(steps, dtype=np.int64) * 1_000_000
     got = replay([section], stamps, np.zeros((steps, 1)), v[:, None], u[:, None]).khat[0, :, 0]
     e = kc
