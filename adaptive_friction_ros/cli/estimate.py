@@ -129,7 +129,13 @@ def estimate(bag: str | Path, out: str | Path, *, scenario: str | None = None,
     fixed_list, combos = setting_overrides(fixed, grid)
     rec = read_joint_states(bag, progress=progress)
     name = _scenario_name(scenario, rec.custom_data, bag)
-    base, sections = _sections(name, fixed_list, combos, joints)
+    try:
+        base, sections = _sections(name, fixed_list, combos, joints)
+    except ValueError as exc:     # ScenarioError
+        if scenario is None and 'unknown scenario' in str(exc):
+            raise EstimateError(f"{bag}: the bag's scenario {name!r} is not known here; give "
+                                '--scenario NAME|FILE') from None
+        raise
     est_joints = list(base.params['estimator']['joints'])
     bag_joints = list(joints) if joints is not None else est_joints
     if len(bag_joints) != len(est_joints):

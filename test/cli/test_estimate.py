@@ -192,6 +192,17 @@ def test_bad_input_is_one_line_exit_2(bags, capsys, tmp_path, args, needle):
     assert 'Traceback' not in stderr + stdout
 
 
+def test_a_bag_naming_an_unknown_scenario(capsys, tmp_path):
+    scenario, trace = _trace('fig3a')
+    bag = write_trace_bag(dataclasses.replace(trace, scenario='my_robot'), tmp_path / 'bag',
+                          effort_limit=[0.0])
+    code, _, stderr = _run(capsys, bag, '--estimate', '--out', tmp_path / 'o')
+    assert code == 2 and stderr.count('\n') == 1 and 'give --scenario' in stderr, stderr
+    code, _, stderr = _run(capsys, bag, '--estimate', '--scenario', 'fig3a', '--out',
+                           tmp_path / 'o', '--no-plots')
+    assert code == 0, stderr
+
+
 def test_bag_without_effort_is_one_line_exit_2(capsys, tmp_path):
     bag = _bag_without_effort(tmp_path / 'noeffort')
     code, _, stderr = _run(capsys, bag, '--estimate', '--out', tmp_path / 'o')
