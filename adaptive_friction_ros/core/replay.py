@@ -29,10 +29,13 @@ from adaptive_friction_ros.core.lyapunov_batch import batch_key, LyapunovBatch
 from adaptive_friction_ros.core.timebase import seconds
 import numpy as np
 
-__all__ = ['ReplayError', 'Replay', 'replay', 'replay_times', 'replay_one', 'BATCH_MIN']
+__all__ = ['ReplayError', 'Replay', 'replay', 'replay_times', 'replay_one', 'BATCH_MIN',
+           'BATCH_CHUNK']
 
 #: The fewest settings run as a batch (one setting is quicker as one estimator object).
 BATCH_MIN = 2
+#: The most settings in one batch (its slopes take settings x states x joints floats).
+BATCH_CHUNK = 256
 
 
 class ReplayError(ValueError):
@@ -115,8 +118,10 @@ def replay(sections: Sequence[Mapping[str, Any]], stamps_ns: np.ndarray, x: np.n
                 khat[i] = replay_one(sections[i], t, dt, restart, x, v, u)
                 methods[i] = 'loop'
         else:
-            khat[members] = LyapunovBatch([sections[i] for i in members]).run(
-                dt, x, v, u, restart)
+            for start in range(0, len(members), BATCH_CHUNK):   # bounded memory
+                chunk = members[start:start + BATCH_CHUNK]
+                khat[chunk] = LyapunovBatch([sections[i] for i in chunk]).run(
+                    dt, x, v, u, restart)
             for i in members:
                 methods[i] = 'batch'
         done += len(members)

@@ -167,3 +167,15 @@ def test_fixed_law_replays_its_constant():
     out = replay([section], np.arange(4, dtype=np.int64) * 10**6, np.zeros((4, 1)),
                  np.ones((4, 1)), np.ones((4, 1)))
     assert out.methods == ['loop'] and np.all(out.khat == 12.5)
+
+
+def test_batches_are_split_into_chunks(monkeypatch):
+    import adaptive_friction_ros.core.replay as module
+    scenario, _, stamps, x, v, u = _run('fig3a')
+    gains = (20.0, 60.0, 100.0, 140.0, 180.0)
+    sections = [_variant(scenario.params['estimator'], k=k) for k in gains]
+    whole = replay(sections, stamps[:2000], x[:2000], v[:2000], u[:2000])
+    monkeypatch.setattr(module, 'BATCH_CHUNK', 2)
+    split = replay(sections, stamps[:2000], x[:2000], v[:2000], u[:2000])
+    assert split.methods == ['batch'] * 5
+    np.testing.assert_array_equal(split.khat, whole.khat)
