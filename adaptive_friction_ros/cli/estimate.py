@@ -54,10 +54,15 @@ def setting_overrides(fixed: Sequence[str],
     from adaptive_friction_ros.cli.grid import parse_axes, settings
     axes = parse_axes(grid)
     keys = [item.split('=', 1)[0].strip() for item in fixed] + [a.key for a in axes]
+    from adaptive_friction_ros.core.params import ParameterError, spec_for
     for key in keys:
         if not key.startswith('estimator.'):
             raise EstimateError(f'{key}: only estimator parameters apply to --estimate (the '
                                 'bag holds the plant, the reference and the controller)')
+        try:                      # before the bag is read: a typo is refused at once
+            spec_for('estimator', key.split('.', 1)[1])
+        except ParameterError as exc:
+            raise EstimateError(str(exc)) from None
     return list(fixed), settings(axes)
 
 
