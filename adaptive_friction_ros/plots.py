@@ -14,6 +14,9 @@ from pathlib import Path
 import textwrap
 from typing import Any, Mapping, Sequence
 
+from adaptive_friction_ros.core.metrics import (CHATTER_HZ, effort_hf_rms,
+                                                friction_reversal_steps,
+                                                friction_reversals_per_s)
 import numpy as np
 
 __all__ = ['FIGURES', 'write_figures', 'write_comparison', 'units_for']
@@ -117,6 +120,23 @@ def _col(a: Any, j: int) -> np.ndarray:
     return np.asarray(a, dtype=float)[:, j]
 
 
+def _mark_chatter(ax: Any, t: np.ndarray, u: np.ndarray, khat: np.ndarray, dt: float,
+                  eff_u: str) -> None:
+    """Mark the friction-term reversals on an effort panel; state the last 2 s's chatter."""
+    flips = friction_reversal_steps(u, khat)
+    if flips.size:
+        # every reversal, undecimated: chatter is what decimation would hide
+        ax.plot(t[flips], u[flips], '|', color='C3', ms=7, mew=1.0,
+                label=f'friction-term reversal ({flips.size})')
+    last2 = t >= t[-1] + dt - 2.0 if t.size else t.astype(bool)
+    span = min(2.0, float(t[-1] - t[0] + dt)) if t.size else 0.0
+    rate = friction_reversals_per_s(u[last2], khat[last2], span)
+    hf = effort_hf_rms(u[last2], dt)
+    if rate is not None and hf is not None:
+        ax.text(0.01, 0.03, f'last 2 s: {rate:g} reversals/s, {hf:.3g} {eff_u} RMS above '
+                f'{CHATTER_HZ:g} Hz', transform=ax.transAxes, fontsize=8, color='C3')
+
+
 def write_figures(trace: Any, out_dir: str | os.PathLike, *,
                   title: str | None = None) -> list[Path]:
     """
@@ -153,7 +173,9 @@ def write_figures(trace: Any, out_dir: str | os.PathLike, *,
 
     fig, axes = _panels(plt, n, f'Effort command -- {head}')
     for j, (ax, name) in enumerate(zip(axes, joints)):
-        ax.plot(*_decimate(t, _col(trace.u, j)), color='C2', lw=0.8, label='effort $u$')
+        u, khat = _col(trace.u, j), _col(trace.khat, j)
+        ax.plot(*_decimate(t, u), color='C2', lw=0.8, label='effort $u$')
+        _mark_chatter(ax, t, u, khat, trace.dt, eff_u)
         ax.set_ylabel(f'{name} effort [{eff_u}]')
     written.append(_finish(fig, axes, out / FIGURES[2]))
 

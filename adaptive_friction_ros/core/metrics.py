@@ -27,8 +27,8 @@ from adaptive_friction_ros.core.references import square_half_period
 from adaptive_friction_ros.core.trace import Trace
 import numpy as np
 
-__all__ = ['CHATTER_HZ', 'compute_metrics', 'effort_hf_rms', 'friction_reversals_per_s',
-           'settling_time', 'steady_state_error', 'rms']
+__all__ = ['CHATTER_HZ', 'compute_metrics', 'effort_hf_rms', 'friction_reversal_steps',
+           'friction_reversals_per_s', 'settling_time', 'steady_state_error', 'rms']
 
 #: The frequency above which the command's content is chatter (``effort_hf_rms``), Hz: well
 #: above the closed loop's bandwidth (14 rad/s for the paper's gains) and the references'.
@@ -44,12 +44,21 @@ def rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(values)))) if values.size else math.nan
 
 
+def friction_reversal_steps(u: np.ndarray, khat: np.ndarray) -> np.ndarray:
+    """
+    Return the steps k >= 1 where the friction term reversed: |u_k - u_{k-1}| > |khat_k|.
+
+    A reversal of the compensation khat sgn(.) moves the command by 2 khat; no smooth motion
+    of a 1 kHz loop moves it by khat in one step.
+    """
+    return np.flatnonzero(np.abs(np.diff(u)) > np.abs(khat[1:])) + 1
+
+
 def friction_reversals_per_s(u: np.ndarray, khat: np.ndarray, span_s: float) -> float | None:
     """Return the steps per second where |u_k - u_{k-1}| > khat_k, over ``span_s`` seconds."""
     if span_s <= 0.0 or u.size < 2:
         return None
-    jumps = np.abs(np.diff(u)) > np.abs(khat[1:])
-    return int(np.count_nonzero(jumps)) / span_s
+    return int(friction_reversal_steps(u, khat).size) / span_s
 
 
 def effort_hf_rms(u: np.ndarray, dt: float, *, above_hz: float = CHATTER_HZ) -> float | None:

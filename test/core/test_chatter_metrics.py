@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from adaptive_friction_ros.core.metrics import (CHATTER_HZ, compute_metrics, effort_hf_rms,
+                                                friction_reversal_steps,
                                                 friction_reversals_per_s)
 from adaptive_friction_ros.core.trace import Trace
 import numpy as np
@@ -25,6 +26,11 @@ def test_reversals_count_command_changes_larger_than_khat():
     assert friction_reversals_per_s(u, -khat, 0.5) == pytest.approx(3 / 0.5)   # |khat|
     assert friction_reversals_per_s(u[:1], khat[:1], 0.5) is None
     assert friction_reversals_per_s(u, khat, 0.0) is None
+    # the steps themselves (the effort figure marks them): the change into step k
+    assert friction_reversal_steps(u, khat).tolist() == [1, 4, 5]
+    # khat is taken at the step the change ends in: a larger khat there hides step 4
+    assert friction_reversal_steps(u, np.array([10.0, 10, 10, 10, 30, 10])).tolist() == [1, 5]
+    assert friction_reversal_steps(u[:1], khat[:1]).size == 0
 
 
 def test_hf_rms_keeps_only_what_is_above_the_cut():
