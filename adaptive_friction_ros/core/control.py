@@ -28,7 +28,7 @@ import math
 from typing import Any, Mapping, Sequence
 
 from adaptive_friction_ros.core.dynamics import make_dynamics
-from adaptive_friction_ros.core.signs import saturate, sgn
+from adaptive_friction_ros.core.signs import dead_zone, saturate, sgn
 from adaptive_friction_ros.core.sliding import sliding_push
 
 __all__ = ['Controller', 'FeedbackLinearization', 'SlidingSurfaceLaw', 'ComputedTorque',
@@ -89,7 +89,7 @@ class Controller:
         else:
             # at rest (inside the dead zone) the intent is the push of the state at rest:
             # the feedback of a noisy v would flip it with the noise
-            w = [vi if abs(vi) >= eps else 0.0 for vi, eps in zip(v, self.v_eps)]
+            w = dead_zone(v, self.v_eps)
             rest_push = self.feedback(x, w, ref)[1] if w != list(v) else push
             last = self.direction
             self.direction = [self._sensed_direction(v[i], w[i], rest_push[i], ref[1][i],

@@ -16,7 +16,7 @@ from adaptive_friction_ros.core.control import compensation_sign
 from adaptive_friction_ros.core.dynamics import make_dynamics, MassDynamics
 from adaptive_friction_ros.core.estimator_base import Estimator
 from adaptive_friction_ros.core.shaping import make_shaping, Shaping
-from adaptive_friction_ros.core.signs import sgn
+from adaptive_friction_ros.core.signs import dead_zone, sgn
 
 __all__ = ['LyapunovEstimator']
 
@@ -130,7 +130,7 @@ class LyapunovEstimator(Estimator):
 
     def _at_rest(self, v: Sequence[float]) -> list[float]:
         """Return ``v`` with every joint inside its dead zone ``|v| < v_eps`` set to 0."""
-        return [0.0 if abs(vi) < eps else vi for vi, eps in zip(v, self.v_eps)]
+        return dead_zone(v, self.v_eps)
 
     @staticmethod
     def _speed_change(s: float, w1: float, dv: float) -> float:

@@ -110,6 +110,7 @@ class LyapunovBatch:
         out[:, 0] = khat
         if rows < 2:
             return out
+        # signs.dead_zone over the states at once (|v_i| < v_eps_i is rest)
         w = np.where(np.abs(v) < self.v_eps, 0.0, v) if self.v_eps.any() else v
         w0, w1, h = w[:-1], w[1:], dt[1:, None]
         dv = v[1:] - v[:-1]

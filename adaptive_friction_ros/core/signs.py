@@ -3,14 +3,15 @@ The sign and saturation rules every law and model shares (one definition each).
 
 ``sgn`` is the mathematical sign with ``sgn(0) = 0``; :func:`saturate` clips a command to
 per-joint effort limits, where a limit of 0 means "no limit" (the ``effort_limit``
-parameter of the plant and the controller).
+parameter of the plant and the controller); :func:`dead_zone` is the velocity dead zone
+``v_eps`` of the estimator and the controller (a sensed speed below it is rest).
 """
 
 from __future__ import annotations
 
 from typing import MutableSequence, Sequence
 
-__all__ = ['sgn', 'saturate']
+__all__ = ['dead_zone', 'sgn', 'saturate']
 
 
 def sgn(x: float) -> float:
@@ -30,3 +31,8 @@ def saturate(values: MutableSequence[float], limits: Sequence[float]) -> bool:
             values[i] = lim if values[i] > 0.0 else -lim
             clipped = True
     return clipped
+
+
+def dead_zone(v: Sequence[float], v_eps: Sequence[float]) -> list[float]:
+    """Return ``v`` with every joint inside its dead zone, ``|v_i| < v_eps_i``, set to 0."""
+    return [0.0 if abs(vi) < eps else vi for vi, eps in zip(v, v_eps)]
