@@ -17,6 +17,8 @@ setup(
         (os.path.join('share', package_name, 'config'), sorted(glob('config/*.yaml'))),
         (os.path.join('share', package_name, 'config', 'scenarios'),
          sorted(glob('config/scenarios/*.yaml'))),
+        (os.path.join('share', package_name, 'config', 'models'),
+         sorted(glob('config/models/*.xml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -232,8 +232,17 @@ class Plant:
                 [w[i] + h * a1[i] if modes[i] else 0.0 for i in range(n)])
 
 
-def make_plant(params: Mapping[str, Any]) -> Plant:
-    """Build a :class:`Plant` from a validated ``plant`` section."""
+def make_plant(params: Mapping[str, Any]) -> Any:
+    """
+    Build the plant of a validated ``plant`` section: a :class:`Plant` (backend native).
+
+    With ``backend: mujoco``, a :class:`sim_plant.mujoco_plant.MujocoPlant` (same interface;
+    MuJoCo is imported only then).
+    """
+    if params.get('backend') == 'mujoco':
+        from sim_plant.mujoco_plant import make_mujoco_plant
+
+        return make_mujoco_plant(params)
     n = len(params['joints'])
     return Plant(dynamics=make_dynamics(params, n), friction=make_friction(params),
                  effort_limit=params['effort_limit'], x0=params['initial_position'],

@@ -58,6 +58,26 @@ FORBIDDEN = {
 }
 
 
+#: the one module that imports mujoco, and only inside a function (the package runs without it)
+MUJOCO_HOME = 'adaptive_friction_ros/core/mujoco_model.py'
+
+
+def _top_level_imports(path: Path) -> set[str]:
+    found = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module)
+    return found
+
+
+def test_only_one_module_imports_mujoco_and_only_when_asked():
+    importers = [_rel(p) for p in _modules() if 'mujoco' in _imports(p)]
+    assert importers == [MUJOCO_HOME], importers
+    assert 'mujoco' not in _top_level_imports(REPO_ROOT / MUJOCO_HOME)
+
+
 def test_every_layer_imports_only_below_it():
     problems = []
     for path in _modules():

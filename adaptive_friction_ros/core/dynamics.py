@@ -9,7 +9,8 @@ Two-link planar arm (paper eqs. 30-33), :math:`\tau = M(\theta)\ddot\theta + V +
     G1 = m2 l2 g c12 + (m1 + m2) l1 g c1                 G2 = m2 l2 g c12
 
 V already contains the joint velocities (it is the vector of Coriolis/centrifugal torques).
-The single mass is the n-joint case with M = m I and V = G = 0.
+The single mass is the n-joint case with M = m I and V = G = 0.  Any other serial robot:
+``model_source: mujoco`` (:mod:`adaptive_friction_ros.core.mujoco_dynamics`).
 """
 
 from __future__ import annotations
@@ -96,8 +97,18 @@ class ArmDynamics:
         return [b1, b2]
 
 
-def make_dynamics(params: Mapping[str, Any], n: int) -> MassDynamics | ArmDynamics:
-    """Build the rigid-body model named by ``params['model']`` for ``n`` joints."""
+def make_dynamics(params: Mapping[str, Any], n: int) -> Any:
+    """
+    Build the rigid-body model named by ``params['model']`` for ``n`` joints.
+
+    With ``model_source: mujoco`` (estimator, controller) the terms come from the MJCF
+    ``model_file`` instead (:class:`~adaptive_friction_ros.core.mujoco_dynamics.
+    MujocoDynamics`, MuJoCo imported only then).
+    """
+    if params.get('model_source') == 'mujoco':
+        from adaptive_friction_ros.core.mujoco_dynamics import MujocoDynamics
+
+        return MujocoDynamics(model_file=params['model_file'], joints=params['joints'])
     if params['model'] == 'two_link':
         if n != 2:
             raise ValueError(f'model two_link needs exactly 2 joints, got {n}')

@@ -4,11 +4,10 @@ Parameter tables of every node, shared by the ROS nodes and the offline simulato
 Each node section (``plant``, ``reference``, ``estimator``, ``controller``, ``recorder``) is
 a tuple of :class:`~adaptive_friction_ros.core.paramspec.ParamSpec`.  The ROS nodes declare
 exactly these parameters (with descriptions and ranges) and refuse any other; the scenario
-loader validates YAML files against them; ``simulate --set`` uses them to parse overrides;
-docs/PARAMETERS.md is generated from them.  Per-joint arrays broadcast a single value.
-
-The first four sections (:data:`LOOP_SECTIONS`, a scenario file's) hold the closed loop's
-laws and models, then the running node's parameters; the recorder has only the latter.
+loader validates YAML files against them; ``simulate --set`` parses overrides with them;
+docs/PARAMETERS.md is generated from them.  Per-joint arrays broadcast a single value.  The
+first four sections (:data:`LOOP_SECTIONS`, a scenario file's) hold the closed loop's laws
+and models, then the running node's parameters (the recorder: only these).
 """
 
 from __future__ import annotations
@@ -17,16 +16,16 @@ from dataclasses import replace
 import math
 from typing import Any, Mapping
 
+from adaptive_friction_ros.core.mujoco_params import (check_mujoco_rules, MODEL_SOURCE,
+                                                      PLANT_BACKEND)
 from adaptive_friction_ros.core.node_params import (CONTROLLER_NODE, ESTIMATOR_NODE,
                                                     PLANT_NODE, RECORDER, REFERENCE_NODE)
 from adaptive_friction_ros.core.paramspec import ParameterError, ParamSpec, validate_value
 from adaptive_friction_ros.core.sensor_params import (check_sensor_rules, CONTROLLER_SENSOR,
                                                       ESTIMATOR_SENSOR, SENSOR)
 
-__all__ = [
-    'ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
-    'validate_value', 'check_section', 'spec_for', 'parse_override',
-]
+__all__ = ['ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
+           'validate_value', 'check_section', 'spec_for', 'parse_override']
 
 
 _JOINTS = ParamSpec('joints', 'str[]', ['joint1'], 'Joint names, in the order of every array.',
@@ -93,8 +92,8 @@ PLANT: tuple[ParamSpec, ...] = (
     ParamSpec('substeps', 'int', 10,
               'Integration substeps per step for the arm and the varying-friction laws '
               '(midpoint rule, second order in kc(t) and kc(x); the constant-kc single mass '
-              'is integrated in closed form).', 1, 10000),
-) + SENSOR
+              'is integrated in closed form; mujoco: MuJoCo steps per step).', 1, 10000),
+) + SENSOR + PLANT_BACKEND
 
 REFERENCE: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE,
@@ -179,7 +178,7 @@ ESTIMATOR: tuple[ParamSpec, ...] = (
     ParamSpec('gradient_gain', 'float', 100.0,
               "gradient: adaptation gain gamma in khat' = -gamma s E.", 0.0, 1e6,
               positive=True),
-) + ESTIMATOR_SENSOR
+) + ESTIMATOR_SENSOR + MODEL_SOURCE
 
 CONTROLLER: tuple[ParamSpec, ...] = (
     _JOINTS, _RATE, _MODEL, _MASS, _LINK_MASSES, _LINK_LENGTHS, _GRAVITY, _SIGN, _LAMBDA,
@@ -198,7 +197,7 @@ CONTROLLER: tuple[ParamSpec, ...] = (
               0.0, 1e9, per_joint=True, positive=True),
     ParamSpec('compensate', 'bool', True, 'Add the friction feed-forward khat s.'),
     _COMMAND_LIMIT,
-) + CONTROLLER_SENSOR
+) + CONTROLLER_SENSOR + MODEL_SOURCE
 
 
 def _fixed(specs: tuple[ParamSpec, ...], *names: str) -> tuple[ParamSpec, ...]:
@@ -282,6 +281,7 @@ def check_section(section: str, values: Mapping[str, Any]) -> None:
         raise ParameterError(f'{section}.command_joints', f'{command_joints} must name the '
                              f'joints of {section}.joints {values["joints"]}')
     check_sensor_rules(section, values)
+    check_mujoco_rules(section, values)
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:

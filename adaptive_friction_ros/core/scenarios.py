@@ -167,7 +167,7 @@ def _check_required(raw: Mapping[str, dict[str, Any]]) -> None:
         law = values.get('law', spec_for(section, 'law').default if section != 'plant'
                          else '*')
         for key in by_law.get('*', ()) + by_law.get(law, ()):
-            if key not in values:
+            if key not in values and values.get('backend') != 'mujoco':   # kc: frictionloss
                 why = f'required by law {law}' if law != '*' else 'required'
                 raise ParameterError(f'{section}.{key}', f'missing ({why})')
 
@@ -195,6 +195,18 @@ def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
                                      f'{ctl[key]:g}; the {est["law"]} law needs the '
                                      "controller's")
     check_sensor_consistency(params['estimator'], params['controller'])
+
+
+def _resolve_model_files(params: Mapping[str, dict[str, Any]], base: Path) -> None:
+    """Make every MJCF ``model_file`` in use absolute (relative: to the scenario file's)."""
+    from adaptive_friction_ros.core.mujoco_model import resolve_model_file
+
+    for section, values in params.items():
+        if values.get('backend') == 'mujoco' or values.get('model_source') == 'mujoco':
+            try:
+                values['model_file'] = str(resolve_model_file(values['model_file'], base=base))
+            except ParameterError as exc:
+                raise ParameterError(f'{section}.{exc.key}', exc.reason) from None
 
 
 def _graph_joints(raw: Mapping[str, Mapping[str, Any]]) -> list[str]:
@@ -284,6 +296,7 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
             _check_joints(section, params[section], joints)
             check_section(section, params[section])
         _check_consistency(params)
+        _resolve_model_files(params, path.parent)
         dur = duration if duration is not None else launcher.get('duration', 10.0)
         dur = validate_value(_DURATION, dur, key='duration')
     except ParameterError as exc:
