@@ -28,6 +28,9 @@
     The recorder and `analyze` also need the pip-only packages `rosbags`, `mcap` and
     `mcap-ros2-support` (no rosdep keys): `python3 -m pip install rosbags mcap mcap-ros2-support`
     (see docs/INSTALL.md).  `make` installs them into .venv.
+    The MuJoCo plant backend (backend: mujoco, model_source: mujoco) needs the pip package
+    `mujoco` (no rosdep key verified): `python3 -m pip install mujoco`; without it the
+    package runs with the native plant.
   -->
 
   <test_depend>ament_flake8</test_depend>

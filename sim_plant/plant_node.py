@@ -1,6 +1,9 @@
 """
 The ``plant`` node: the simulated plant of :mod:`sim_plant.models` on ROS topics.
 
+``backend:=mujoco`` steps the MJCF ``model_file`` in MuJoCo instead
+(:mod:`sim_plant.mujoco_plant`); ``plant/friction_truth`` is then its ``frictionloss``.
+
 Publishes ``joint_states`` (effort = effort applied over the last step) and
 ``plant/friction_truth`` (the true kc per joint); subscribes ``effort_commands``
 (std_msgs/Float64MultiArray in joint order, as ros2_control's forward_command_controller).
@@ -87,8 +90,10 @@ class PlantNode(LoopNode):
                     clock=RosClock(clock_type=ClockType.STEADY_TIME))
             else:
                 self.start()
+        physics = (values['model'] if values['backend'] == 'native'
+                   else f'mujoco {values["model_file"]}')
         self.get_logger().info(
-            f'plant {values["model"]} joints={self.joints} mode={self.mode} '
+            f'plant {physics} joints={self.joints} mode={self.mode} '
             f'rate={values["rate_hz"]:g} Hz')
 
     # -- LoopNode ----------------------------------------------------------------------------

@@ -32,12 +32,12 @@ PLANT_BACKEND: tuple[ParamSpec, ...] = (
     ParamSpec('noslip_iterations', 'int', -1,
               "mujoco: MuJoCo's noslip solver iterations (opt.noslip_iterations); > 0 "
               'removes the creep of dry friction under a force below frictionloss '
-              '(docs/MUJOCO.md); -1 = the MJCF\'s own setting.', -1, 10000, read_only=True),
+              '(docs/MUJOCO.md); -1 = the setting of the MJCF.', -1, 10000, read_only=True),
     ParamSpec('friction_timeconst', 'float', 0.0,
               "mujoco: time constant of the selected joints' dry-friction constraint "
               '(solreffriction, damping ratio 1), s: the soft zone where friction is below '
               'frictionloss is about frictionloss / (M 2 / timeconst) wide; MuJoCo raises it '
-              'to 2 timesteps (2 / (rate_hz substeps)); 0 = the MJCF\'s own (default 0.02).',
+              'to 2 timesteps (2 / (rate_hz substeps)); 0 = that of the MJCF (default 0.02).',
               0.0, 10.0, read_only=True),
 )
 
@@ -55,8 +55,8 @@ _NATIVE_ONLY = {'viscous': 'damping', 'stribeck_excess': 'frictionloss'}
 
 def check_mujoco_rules(section: str, values: Mapping[str, Any]) -> None:
     """Refuse what the MuJoCo parameters cannot do (raise :class:`ParameterError`)."""
-    mujoco = values.get('backend') == 'mujoco' or values.get('model_source') == 'mujoco'
-    if mujoco and not values.get('model_file'):
+    uses_mujoco = values.get('backend') == 'mujoco' or values.get('model_source') == 'mujoco'
+    if uses_mujoco and not values.get('model_file'):
         which = 'backend' if 'backend' in values else 'model_source'
         raise ParameterError(f'{section}.model_file', f'{which} mujoco needs an MJCF '
                              'model_file')

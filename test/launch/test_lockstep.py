@@ -42,6 +42,8 @@ COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
     ('fig5', 1.0, ('--compose', '--executor', 'single')),
     ('fig8', 2.0, ('--compose',)),
     ('fig3a_encoder', 1.0, ('--compose',)),   # encoder counts, difference velocity
+    ('fig5_mujoco', 1.0, ()),   # MuJoCo plant, M and V + G from the MJCF
+    ('fig3a_mujoco', 1.0, ('--compose',)),
 ])
 def test_lockstep_equals_simulate(launcher, tmp_path, name, duration, graph):
     out = tmp_path / 'out'
