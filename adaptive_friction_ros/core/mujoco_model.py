@@ -72,9 +72,14 @@ _CACHE: dict[str, Any] = {}
 
 
 def load_model(path: str | Path) -> Any:
-    """Return a fresh ``MjModel`` of the MJCF at ``path`` (parsed once per file and process)."""
+    """
+    Return a fresh ``MjModel`` of the MJCF ``path`` (parsed once per file and process).
+
+    A relative ``path`` is looked up as :func:`resolve_model_file` does (a node started by
+    hand with a scenario file gets its ``model_file`` as written there).
+    """
     mujoco = import_mujoco()
-    key = str(Path(path).resolve())
+    key = str(resolve_model_file(str(path)))
     if key not in _CACHE:
         try:
             _CACHE[key] = mujoco.MjModel.from_xml_path(key)

@@ -198,13 +198,16 @@ def _check_consistency(params: Mapping[str, dict[str, Any]]) -> None:
 
 
 def _resolve_model_files(params: Mapping[str, dict[str, Any]], base: Path) -> None:
-    """Make every MJCF ``model_file`` in use absolute (relative: to the scenario file's)."""
-    from adaptive_friction_ros.core.mujoco_model import resolve_model_file
+    """Make every MJCF ``model_file`` in use absolute (first: by the scenario's directory)."""
+    from adaptive_friction_ros.core.mujoco_model import (JointMap, load_model,
+                                                         resolve_model_file)
 
     for section, values in params.items():
         if values.get('backend') == 'mujoco' or values.get('model_source') == 'mujoco':
             try:
                 values['model_file'] = str(resolve_model_file(values['model_file'], base=base))
+                JointMap(load_model(values['model_file']), values['joints'],
+                         path=values['model_file'])     # the joints are the model's
             except ParameterError as exc:
                 raise ParameterError(f'{section}.{exc.key}', exc.reason) from None
 

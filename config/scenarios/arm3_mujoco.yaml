@@ -5,7 +5,7 @@ launcher:
       N m): coupled exponential estimator k=20 mu=1 per joint, v_eps 1e-3 rad/s, computed torque Kp 200 Kv 20', duration: 10.0}
 /**/plant:
   ros__parameters:
-    joints: &id001 [base_yaw, shoulder, elbow]
+    joints: [base_yaw, shoulder, elbow]
     rate_hz: 1000.0
     backend: mujoco
     model_file: models/arm3.xml
@@ -15,7 +15,7 @@ launcher:
     substeps: 10
 /**/reference:
   ros__parameters:
-    joints: *id001
+    joints: [base_yaw, shoulder, elbow]
     rate_hz: 1000.0
     shape: [sine, sine, sine]
     amplitude: [0.8, 0.5, 0.8]
@@ -23,7 +23,7 @@ launcher:
     offset: [0.0, 0.3, -0.4]
 /**/estimator:
   ros__parameters:
-    joints: *id001
+    joints: [base_yaw, shoulder, elbow]
     rate_hz: 1000.0
     law: lyapunov
     shape: [exponential, exponential, exponential]
@@ -38,7 +38,7 @@ launcher:
     model_file: models/arm3.xml
 /**/controller:
   ros__parameters:
-    joints: *id001
+    joints: [base_yaw, shoulder, elbow]
     rate_hz: 1000.0
     law: computed_torque
     kp: [200.0, 200.0, 200.0]

@@ -5,7 +5,7 @@ launcher:
       coupled exponential estimator k=(10, 100), mu=1, computed torque, M and V + G from the MJCF', duration: 10.0}
 /**/plant:
   ros__parameters:
-    joints: &id001 [joint1, joint2]
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     backend: mujoco
     model_file: models/two_link.xml
@@ -15,7 +15,7 @@ launcher:
     substeps: 10
 /**/reference:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     shape: [sine, sine]
     amplitude: [1.0, 5.0]
@@ -23,7 +23,7 @@ launcher:
     offset: [0.0, 0.0]
 /**/estimator:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     law: lyapunov
     shape: [exponential, exponential]
@@ -38,7 +38,7 @@ launcher:
     model_file: models/two_link.xml
 /**/controller:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     law: computed_torque
     kp: [200.0, 200.0]
