@@ -38,6 +38,7 @@ class MujocoDynamics:
         self.n = self.joints.n
         self._qpos = np.array(self.joints.qpos)
         self._dofs = np.array(self.joints.dofs)
+        self._block = np.ix_(self._dofs, self._dofs)
         self._full = np.zeros((self.model.nv, self.model.nv))
         self._bias = np.zeros(self.model.nv)
         self._th: tuple[float, ...] | None = None
@@ -54,7 +55,7 @@ class MujocoDynamics:
         mj.mj_comPos(m, d)
         mj.mj_crb(m, d)
         mj.mj_fullM(m, d, self._full)
-        self._mass = self._full[np.ix_(self._dofs, self._dofs)]
+        self._mass = self._full[self._block]
         self._th = key
 
     def inertia(self, th: Sequence[float]) -> list[list[float]]:

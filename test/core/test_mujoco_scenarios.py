@@ -70,3 +70,14 @@ def test_larger_arm_every_joint_within_5_percent_within_5_s():
     _, bare = _run('arm3_mujoco', 8.0, ['controller.compensate=false'])
     for j in range(3):
         assert metrics['rms_error_second_half'][j] < 0.1 * bare['rms_error_second_half'][j]
+
+
+def test_model_source_mujoco_runs_the_native_arm_like_the_analytic_model():
+    """fig5 on the native plant, its laws' M and V + G from the MJCF or from eqs. 31-33."""
+    mjcf = ['estimator.model_source=mujoco', 'estimator.model_file=models/two_link.xml',
+            'controller.model_source=mujoco', 'controller.model_file=models/two_link.xml']
+    analytic, _ = _run('fig5', 2.0)
+    from_mjcf, _ = _run('fig5', 2.0, mjcf)
+    assert from_mjcf.meta['controller'] == analytic.meta['controller']
+    assert np.max(np.abs(from_mjcf.khat - analytic.khat)) <= 1e-6 * 500.0
+    assert np.max(np.abs(from_mjcf.u - analytic.u)) <= 1e-6 * np.max(np.abs(analytic.u))

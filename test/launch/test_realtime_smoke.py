@@ -57,3 +57,17 @@ def test_realtime_fig3a(launcher, tmp_path, graph):
         cost = float(values['cycle_cost_p50_us'])
         assert 0.0 < cost <= float(values['cycle_cost_p99_us']), (name, values)
     print(f'\nrealtime fig3a {graph}: {timing}, cpu {graph_info["cpu_share"]}')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_realtime_on_the_mujoco_plant_converges(launcher, tmp_path):
+    """The MuJoCo slider in realtime (each elapsed interval stepped): khat reaches 50."""
+    out = tmp_path / 'out'
+    code, output = launcher.run('--scenario', 'fig3a_mujoco', '--mode', 'realtime',
+                                '--duration', '4', '--compose', '--out', out, '--no-plots')
+    assert code == 0, output
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['kc_final'] == [50.0]      # the MJCF's frictionloss, from friction_truth
+    assert abs(metrics['khat_final'][0] - 50.0) <= 0.1 * 50.0, metrics['khat_final']
+    assert metrics['timing']['control_rate_hz'] > 100.0, metrics['timing']
