@@ -10,7 +10,7 @@ friction.  This runs ``fig3a_mujoco`` (slider, frictionloss 50) with a square wa
 amplitude ``--amplitude`` (0.1 m) for combinations of the plant's ``noslip_iterations``
 (-1 = the MJCF's 0, or 10) and ``friction_timeconst`` (0 = the MJCF's 0.02 s, or 2e-4 s =
 two MuJoCo steps) and of the estimator's and controller's velocity dead zone ``v_eps``
-(m/s), and prints one JSON object: per run the final khat,
+(m/s), and prints one JSON object (one line): per run the final khat,
 min and max khat over t >= 2 s, the khat settling time (5 %) and the steady-state error.
 """
 
@@ -63,8 +63,7 @@ def main() -> int:
     parser.add_argument('--duration', type=float, default=10.0)
     ns = parser.parse_args()
     runs = [run(ns.scenario, ns.amplitude, *setting, ns.duration) for setting in SETTINGS]
-    print(json.dumps({'scenario': ns.scenario, 'amplitude': ns.amplitude, 'runs': runs},
-                     indent=1))
+    print(json.dumps({'scenario': ns.scenario, 'amplitude': ns.amplitude, 'runs': runs}))
     return 0
 
 
