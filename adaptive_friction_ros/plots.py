@@ -40,11 +40,14 @@ def units_for(trace: Any) -> tuple[str, str]:
     Return (position unit, effort unit) of a trace's plant.
 
     The two-link arm is revolute (rad, N m); the single mass is linear (m, N).  The model is
-    read from ``meta['plant']['model']`` when present, else guessed from the joint count.
+    read from ``meta['plant']['model']`` when present (not for an MJCF plant), else guessed
+    from the joint count.
     """
     meta = getattr(trace, 'meta', None) or {}
     plant = meta.get('plant') if isinstance(meta, Mapping) else None
     model = plant.get('model') if isinstance(plant, Mapping) else meta.get('model')
+    if isinstance(plant, Mapping) and plant.get('backend') == 'mujoco':
+        model = None            # an MJCF: its joints' kinds are not in the trace
     if model is None:
         model = 'two_link' if len(trace.joints) >= 2 else 'single_mass'
     return ('rad', 'N m') if model == 'two_link' else ('m', 'N')
