@@ -3,14 +3,18 @@ The run figures (adaptive_friction_ros/plots.py): the effort panel shows the cha
 
 Each friction-term reversal (a step where the command moves by more than khat) is marked on
 the effort panel, undecimated, and the panel states the last 2 s's reversals per second
-and the effort's RMS above CHATTER_HZ, the two chatter metrics of metrics.json.
+and the effort's RMS above CHATTER_HZ, the two chatter metrics of metrics.json.  The units
+come from the plant's model (guessed by joint count for an MJCF plant).
 """
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from adaptive_friction_ros import plots
 from adaptive_friction_ros.core.trace import FIELDS, Trace
 import numpy as np
+import pytest
 
 
 def _trace(u: np.ndarray, khat: float, dt: float = 1e-3) -> Trace:
@@ -60,3 +64,14 @@ def test_effort_panel_of_a_smooth_command_has_no_marks(tmp_path, monkeypatch):
     ax = captured['effort.png']
     assert not [line for line in ax.get_lines() if line.get_marker() == '|']
     assert 'last 2 s: 0 reversals/s' in ' '.join(x.get_text() for x in ax.texts)
+
+
+@pytest.mark.parametrize('plant, joints, units', [
+    ({'model': 'single_mass'}, ['a', 'b'], ('m', 'N')),
+    ({'model': 'two_link'}, ['a', 'b'], ('rad', 'N m')),
+    # an MJCF plant keeps the default model single_mass, which says nothing about it
+    ({'model': 'single_mass', 'backend': 'mujoco'}, ['a', 'b', 'c'], ('rad', 'N m')),
+    ({'model': 'single_mass', 'backend': 'mujoco'}, ['a'], ('m', 'N')),
+])
+def test_units_follow_the_plant(plant, joints, units):
+    assert plots.units_for(SimpleNamespace(joints=joints, meta={'plant': plant})) == units

@@ -83,3 +83,17 @@ def test_realtime_encoder_samples_whole_periods_and_converges_like_lockstep(laun
     assert abs(metrics['khat_final'][0] - 50.0) <= 2.5, metrics['khat_final']
     print(f'\nrealtime fig3a_encoder: khat {metrics["khat_final"]}, '
           f't5 {metrics["khat_settling_time_s"]}, timing {metrics["timing"]}')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_realtime_on_the_mujoco_plant_converges(launcher, tmp_path):
+    """The MuJoCo slider in realtime (each elapsed interval stepped): khat reaches 50."""
+    out = tmp_path / 'out'
+    code, output = launcher.run('--scenario', 'fig3a_mujoco', '--mode', 'realtime',
+                                '--duration', '4', '--compose', '--out', out, '--no-plots')
+    assert code == 0, output
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['kc_final'] == [50.0]      # the MJCF's frictionloss, from friction_truth
+    assert abs(metrics['khat_final'][0] - 50.0) <= 0.1 * 50.0, metrics['khat_final']
+    assert metrics['timing']['control_rate_hz'] > 100.0, metrics['timing']
