@@ -23,7 +23,7 @@ def test_saturate_clips_in_place_and_reports_it():
 
 def test_dead_zone_zeroes_speeds_strictly_below_the_threshold_per_joint():
     from adaptive_friction_ros.core.signs import dead_zone
-    assert dead_zone([0.02, -0.029, 0.03, -0.5], [0.03, 0.03, 0.03, 0.6]) == [0.0, 0.0, 0.03,
-                                                                            0.0]
+    got = dead_zone([0.02, -0.029, 0.03, -0.5], [0.03, 0.03, 0.03, 0.6])
+    assert got == [0.0, 0.0, 0.03, 0.0]
     assert dead_zone([0.01, -0.01], [0.0, 0.0]) == [0.01, -0.01]     # v_eps 0: no dead zone
     assert dead_zone([], []) == []
