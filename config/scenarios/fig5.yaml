@@ -1,23 +1,23 @@
 # fig5: Fig. 5: two-link arm, coupled exponential estimator with the paper gains k=(10, 100), mu=1
 # A ROS 2 params file: pass it to every node with --ros-args --params-file, or to `simulate`.
 launcher:
-  ros__parameters: {description: 'Fig. 5: two-link arm, coupled exponential estimator with the paper gains
-      k=(10, 100), mu=1', duration: 10.0}
+  ros__parameters: {description: 'Fig. 5: two-link arm, coupled exponential estimator
+      with the paper gains k=(10, 100), mu=1', duration: 10.0}
 /**/plant:
   ros__parameters:
-    joints: &id001 [joint1, joint2]
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     kc: [500.0, 100.0]
     friction_law: constant
     effort_limit: [0.0]
     substeps: 10
     model: two_link
-    link_masses: &id002 [2.0, 1.0]
-    link_lengths: &id003 [2.0, 1.0]
+    link_masses: [2.0, 1.0]
+    link_lengths: [2.0, 1.0]
     gravity: 9.81
 /**/reference:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     shape: [sine, sine]
     amplitude: [1.0, 5.0]
@@ -25,7 +25,7 @@ launcher:
     offset: [0.0, 0.0]
 /**/estimator:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     law: lyapunov
     shape: [exponential, exponential]
@@ -36,12 +36,12 @@ launcher:
     khat_initial: [0.0, 0.0]
     khat_max: [10000.0, 10000.0]
     model: two_link
-    link_masses: *id002
-    link_lengths: *id003
+    link_masses: [2.0, 1.0]
+    link_lengths: [2.0, 1.0]
     gravity: 9.81
 /**/controller:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     law: computed_torque
     kp: [200.0, 200.0]
@@ -50,6 +50,6 @@ launcher:
     compensate: true
     effort_limit: [0.0, 0.0]
     model: two_link
-    link_masses: *id002
-    link_lengths: *id003
+    link_masses: [2.0, 1.0]
+    link_lengths: [2.0, 1.0]
     gravity: 9.81

@@ -8,25 +8,25 @@
 # the same dead zone and keeps its direction at rest for pushes under 0.1 N m.
 # A ROS 2 params file: pass it to every node with --ros-args --params-file, or to `simulate`.
 launcher:
-  ros__parameters: {description: 'Two-link arm (k1 = 150) through 2^16-count encoders with finite-difference
-      velocity, recommended settings', duration: 10.0}
+  ros__parameters: {description: 'Two-link arm (k1 = 150) through 2^16-count encoders
+      with finite-difference velocity, recommended settings', duration: 10.0}
 /**/plant:
   ros__parameters:
-    joints: &id001 [joint1, joint2]
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     kc: [500.0, 100.0]
     friction_law: constant
     effort_limit: [0.0]
     substeps: 10
     model: two_link
-    link_masses: &id002 [2.0, 1.0]
-    link_lengths: &id003 [2.0, 1.0]
+    link_masses: [2.0, 1.0]
+    link_lengths: [2.0, 1.0]
     gravity: 9.81
     sensor_resolution: [9.587379924285257e-05, 9.587379924285257e-05]
     sensor_velocity: difference
 /**/reference:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     shape: [sine, sine]
     amplitude: [1.0, 5.0]
@@ -34,7 +34,7 @@ launcher:
     offset: [0.0, 0.0]
 /**/estimator:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     law: lyapunov
     shape: [exponential, exponential]
@@ -45,14 +45,14 @@ launcher:
     khat_initial: [0.0, 0.0]
     khat_max: [10000.0, 10000.0]
     model: two_link
-    link_masses: *id002
-    link_lengths: *id003
+    link_masses: [2.0, 1.0]
+    link_lengths: [2.0, 1.0]
     gravity: 9.81
     velocity_estimate: difference
     v_eps: [0.14381069886427886, 0.14381069886427886]
 /**/controller:
   ros__parameters:
-    joints: *id001
+    joints: [joint1, joint2]
     rate_hz: 1000.0
     law: computed_torque
     kp: [200.0, 200.0]
@@ -61,8 +61,8 @@ launcher:
     compensate: true
     effort_limit: [0.0, 0.0]
     model: two_link
-    link_masses: *id002
-    link_lengths: *id003
+    link_masses: [2.0, 1.0]
+    link_lengths: [2.0, 1.0]
     gravity: 9.81
     v_eps: [0.14381069886427886, 0.14381069886427886]
     rest_push_min: 0.1

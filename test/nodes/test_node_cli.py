@@ -97,3 +97,27 @@ def test_scenario_file_applies_inside_a_namespace(ros_context, process_guard, no
     finally:
         probe.close()
     assert process_guard.stop(proc) == 0, process_guard.output(proc)
+
+
+@pytest.mark.ros
+def test_every_shipped_scenario_file_is_a_params_file_rcl_takes(ros_context):
+    """
+    Each file under config/scenarios/ goes to a node as ``--ros-args --params-file``.
+
+    rcl refuses YAML aliases (the fig5 files had ``&id001`` anchors, so a node given one by
+    hand stopped with "Will not support aliasing"); the launcher's run files never had them.
+    """
+    import rclpy
+    from rclpy.context import Context
+    files = sorted((REPO_ROOT / 'config' / 'scenarios').glob('*.yaml'))
+    assert len(files) >= 20
+    for path in files:
+        context = Context()
+        try:
+            rclpy.init(args=['plant', '--ros-args', '--params-file', str(path)],
+                       context=context, domain_id=0)
+        except Exception as exc:  # noqa: B902 - rcl's own error type varies
+            pytest.fail(f'{path.name}: {exc}')
+        finally:
+            if context.ok():
+                rclpy.shutdown(context=context)
