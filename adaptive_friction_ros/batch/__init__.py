@@ -1,0 +1,1 @@
+"""Vectorised closed loops: many runs of one scenario structure stepped at once (numpy)."""

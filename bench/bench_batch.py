@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""
+Benchmark the vectorised batch engine against separate ``simulate`` calls: fig3a, 10 s, 1 kHz.
+
+Runs ``runs`` (default 100 and 1000) settings of fig3a at once with
+:func:`adaptive_friction_ros.batch.engine.run_group` (estimator.k spread over 10..300, the
+scenarios loaded beforehand: in-process engine time only, median of ``repeat``), and the
+first ``simulate_runs`` (default 100) of the same settings one ``simulate`` call each.
+Prints one JSON line: per batch size the wall time and per-run cost, the simulate total and
+per-run cost, the speed-up per run, and the largest difference between the two on the
+compared runs (khat, x, v, u).  Timing only; the tests never assert on these numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import statistics
+import sys
+import time
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from adaptive_friction_ros.batch.engine import run_group  # noqa: E402
+from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
+from adaptive_friction_ros.simulator import simulate  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def settings(runs: int) -> list:
+    """Return ``runs`` fig3a scenarios with estimator.k spread over [10, 300]."""
+    return [load_scenario('fig3a', [f'estimator.k={k!r}'])
+            for k in np.linspace(10.0, 300.0, runs).tolist()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the measurements and print the JSON object."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--runs', default='100,1000', help='batch sizes, comma separated')
+    parser.add_argument('--simulate-runs', type=int, default=100,
+                        help='separate simulate calls to compare with')
+    parser.add_argument('--repeat', type=int, default=3, help='batch runs per size (median)')
+    ns = parser.parse_args(argv)
+    result: dict = {'scenario': 'fig3a', 'steps': load_scenario('fig3a').steps,
+                    'python': sys.version.split()[0], 'numpy': np.__version__}
+    batch100 = None
+    for runs in [int(r) for r in ns.runs.split(',')]:
+        scenarios = settings(runs)
+        samples = []
+        for _ in range(ns.repeat):
+            start = time.perf_counter()
+            out = run_group(scenarios)
+            samples.append(time.perf_counter() - start)
+        wall = statistics.median(samples)
+        result[f'batch_{runs}_wall_s'] = round(wall, 4)
+        result[f'batch_{runs}_wall_min_s'] = round(min(samples), 4)
+        result[f'batch_{runs}_per_run_ms'] = round(1e3 * wall / runs, 4)
+        if batch100 is None:
+            batch100 = (scenarios, out)
+    scenarios, out = batch100
+    count = min(ns.simulate_runs, len(scenarios))
+    worst = 0.0
+    start = time.perf_counter()
+    traces = [simulate(s) for s in scenarios[:count]]
+    total = time.perf_counter() - start
+    for i, trace in enumerate(traces):
+        for name in ('khat', 'x', 'v', 'u'):
+            diff = getattr(out, name)[:, i, :] - getattr(trace, name)
+            worst = max(worst, float(np.max(np.abs(diff))))
+    result['simulate_runs'] = count
+    result['simulate_total_s'] = round(total, 4)
+    result['simulate_per_run_ms'] = round(1e3 * total / count, 4)
+    first = [k for k in result if k.endswith('_per_run_ms') and k.startswith('batch_')][0]
+    result['speedup_per_run'] = round(result['simulate_per_run_ms'] / result[first], 1)
+    result['max_abs_difference'] = worst
+    result['arm'] = 'not batched (fig5 runs fall back to simulate)'
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
