@@ -37,6 +37,7 @@ setup(
             'simulate = adaptive_friction_ros.cli.simulate:main',
             'analyze = adaptive_friction_ros.cli.analyze:main',
             'reproduce = adaptive_friction_ros.cli.reproduce:main',
+            'sweep = adaptive_friction_ros.cli.sweep:main',
         ],
     },
 )

@@ -28,7 +28,7 @@ TAG_VARIABLE = 'AFR_TEST_PROCESS_TAG'
 
 EXECUTABLES = (
     'plant', 'reference', 'estimator', 'controller', 'recorder', 'launcher', 'container',
-    'simulate', 'analyze', 'reproduce',
+    'simulate', 'analyze', 'reproduce', 'sweep',
 )
 
 _session_prefix: Path | None = None

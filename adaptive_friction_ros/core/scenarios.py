@@ -17,7 +17,9 @@ stated explicitly (:data:`REQUIRED`); everything else has the defaults of
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
+import functools
 import math
 import os
 from pathlib import Path
@@ -112,6 +114,23 @@ def scenario_file(name: str) -> Path:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
+    """
+    Return the parsed params file (a fresh copy: callers update it).
+
+    Parsed once per file version (path, inode, size, mtime): a sweep loads one scenario thousands
+    of times, and parsing its YAML was nine tenths of each load.
+    """
+    try:
+        stat = path.stat()
+        return copy.deepcopy(_parse_yaml(str(path), stat.st_ino, stat.st_size,
+                                         stat.st_mtime_ns))
+    except OSError:
+        return _parse_yaml.__wrapped__(str(path), -1, -1, -1)
+
+
+@functools.lru_cache(maxsize=64)
+def _parse_yaml(name: str, inode: int, size: int, mtime_ns: int) -> dict[str, Any]:
+    path = Path(name)
     try:
         data = yaml.safe_load(path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
