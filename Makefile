@@ -48,7 +48,7 @@ IN_INSTALL = source install/setup.bash && export PATH="$(LIBEXEC):$$PATH" \
 	AFR_INSTALL_PREFIX="$(PREFIX)" &&
 
 .PHONY: all venv build demo test lint bench mutation reproduce readme-results docs-figures \
-	docs-params clean distclean
+	docs-params docs-map clean distclean
 
 all: build
 
@@ -120,6 +120,15 @@ docs-figures: build
 		analyze out/docs-figures/bag --out out/docs-figures/analysis --quiet
 	cp out/docs-figures/analysis/tracking.png docs/figures/fig3a_tracking.png
 	cp out/docs-figures/analysis/khat.png docs/figures/fig3a_khat.png
+
+# the README's robustness map: khat's settling time over (k, mu), exponential vs power shape,
+# kc in {50, 500}, amplitude in {1, 0.1}: 2640 runs of fig3a, batched
+docs-map: build
+	$(IN_INSTALL) sweep --scenario fig3a --grid estimator.k=10:300:10 \
+		--grid estimator.mu=0.5:3:0.25 --grid estimator.shape=exponential,power \
+		--grid plant.kc=50,500 --grid reference.amplitude=1,0.1 --jobs 2 \
+		--out out/robustness_map
+	cp out/robustness_map/settling_time.png docs/figures/robustness_map.png
 
 clean:
 	rm -rf build install log out .pytest_cache

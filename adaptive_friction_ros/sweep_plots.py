@@ -75,7 +75,7 @@ def write_heatmaps(out: Path, *, axes: Sequence[Any], runs: Sequence[Sequence[tu
         fig, grid = plt.subplots(nr, nc, figsize=(width, height), squeeze=False)
         # fixed margins: constrained layout measured every tick label (seconds a figure)
         fig.subplots_adjust(left=0.9 / width, right=1.0 - 1.3 / width, bottom=0.55 / height,
-                            top=1.0 - 0.55 / height, wspace=0.35, hspace=0.55)
+                            top=1.0 - 0.8 / height, wspace=0.35, hspace=0.55)
         cmap = plt.get_cmap('viridis_r' if key == 'khat_settling_time_s' else 'magma_r').copy()
         cmap.set_bad('#d0d0d0')
         image = None
