@@ -8,7 +8,9 @@ scenarios loaded beforehand: in-process engine time only, median of ``repeat``),
 first ``simulate_runs`` (default 100) of the same settings one ``simulate`` call each.
 Prints one JSON line: per batch size the wall time and per-run cost, the simulate total and
 per-run cost, the speed-up per run, and the largest difference between the two on the
-compared runs (khat, x, v, u).  Timing only; the tests never assert on these numbers.
+compared runs (khat, x, v, u); then the arm: ``arm_runs`` (default 100) fig5 settings
+(estimator.k of joint 1 spread over 10..300) batched, against one ``simulate`` call.
+Timing only; the tests never assert on these numbers.
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--simulate-runs', type=int, default=100,
                         help='separate simulate calls to compare with')
     parser.add_argument('--repeat', type=int, default=3, help='batch runs per size (median)')
+    parser.add_argument('--arm-runs', type=int, default=100,
+                        help='fig5 runs batched at once (0: skip the arm)')
     ns = parser.parse_args(argv)
     result: dict = {'scenario': 'fig3a', 'steps': load_scenario('fig3a').steps,
                     'python': sys.version.split()[0], 'numpy': np.__version__}
@@ -75,7 +79,21 @@ def main(argv: list[str] | None = None) -> int:
     first = [k for k in result if k.endswith('_per_run_ms') and k.startswith('batch_')][0]
     result['speedup_per_run'] = round(result['simulate_per_run_ms'] / result[first], 1)
     result['max_abs_difference'] = worst
-    result['arm'] = 'not batched (fig5 runs fall back to simulate)'
+    if ns.arm_runs:
+        arm = [load_scenario('fig5', [f'estimator.k=[{k!r}, 100.0]'])
+               for k in np.linspace(10.0, 300.0, ns.arm_runs).tolist()]
+        start = time.perf_counter()
+        out = run_group(arm)
+        wall = time.perf_counter() - start
+        start = time.perf_counter()
+        trace = simulate(arm[0])
+        one = time.perf_counter() - start
+        result[f'arm_batch_{ns.arm_runs}_wall_s'] = round(wall, 4)
+        result['arm_batch_per_run_ms'] = round(1e3 * wall / ns.arm_runs, 2)
+        result['arm_simulate_one_run_ms'] = round(1e3 * one, 2)
+        result['arm_max_abs_difference'] = max(
+            float(np.max(np.abs(getattr(out, name)[:, 0, :] - getattr(trace, name))))
+            for name in ('khat', 'x', 'v', 'u'))
     print(json.dumps(result))
     return 0
 

@@ -66,8 +66,9 @@ class BatchCoulombPlant:
         """Return the true Coulomb level of every run and joint, N."""
         return self.kc
 
-    def step(self, u: np.ndarray, dt: float) -> None:
-        """Advance every run by ``dt`` seconds with the command ``u`` (runs, n) held."""
+    def step(self, u: np.ndarray, dt_ns: int) -> None:
+        """Advance every run by ``dt_ns`` nanoseconds with the command ``u`` (runs, n) held."""
+        dt = dt_ns / 1e9
         applied = np.array(u, dtype=float)
         if self._any_limit:
             over = self._has_limit & (np.abs(applied) > self.limit)

@@ -52,7 +52,7 @@ class BatchRun:
     xd: np.ndarray
     vd: np.ndarray
     ad: np.ndarray
-    kc: np.ndarray
+    kc: np.ndarray          # (runs, joints) when constant, else (steps, runs, joints)
 
     def trace(self, i: int) -> Trace:
         """Return run ``i`` as a Trace (its labels those of the core objects)."""
@@ -64,7 +64,8 @@ class BatchRun:
                 'engine': 'batch'}
         arrays = {name: np.ascontiguousarray(getattr(self, name)[:, i, :])
                   for name in ('x', 'v', 'xd', 'vd', 'ad', 'khat', 'u')}
-        kc = np.broadcast_to(self.kc[i], arrays['x'].shape).copy()
+        kc = (np.ascontiguousarray(self.kc[:, i, :]) if self.kc.ndim == 3 else
+              np.broadcast_to(self.kc[i], arrays['x'].shape).copy())
         return Trace(scenario=scn.name, joints=scn.joints, dt=seconds(scn.dt_ns), t=self.t,
                      kc=kc, meta=meta, **arrays)
 
@@ -82,7 +83,8 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
     t_all = t_ns / 1e9
     out = {name: np.empty((steps, runs, n)) for name in RECORDED + ('xd', 'vd', 'ad')}
     rx, rv, rk, ru = (out[name] for name in RECORDED)
-    dt_step = seconds(dt_ns)
+    varying = not getattr(getattr(plant, 'friction', None), 'constant', True)
+    kc = np.empty((steps, runs, n)) if varying else None
     every = max(1, steps // 20)
     with np.errstate(all='ignore'):
         for start in range(0, steps, _BLOCK):
@@ -102,7 +104,10 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
                 rv[k] = v
                 rk[k] = khat
                 ru[k] = u
-                plant.step(u, dt_step)
+                if varying:
+                    kc[k] = plant.true_kc()
+                plant.step(u, dt_ns)
                 if progress is not None and (k % every == 0 or k == steps - 1):
                     progress(k + 1, steps)
-    return BatchRun(scenarios=scenarios, t=t_all, kc=plant.true_kc().copy(), **out)
+    return BatchRun(scenarios=scenarios, t=t_all,
+                    kc=kc if varying else plant.true_kc().copy(), **out)

@@ -13,12 +13,16 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
+from adaptive_friction_ros.batch.arm_laws import BatchComputedTorque, BatchCoupledLyapunov
 from adaptive_friction_ros.batch.controller import BatchController
 from adaptive_friction_ros.batch.estimator import BatchFixed, BatchLyapunov
 from adaptive_friction_ros.batch.reference import BatchReference
+from adaptive_friction_ros.core.batch_dynamics import arm_constants
 from adaptive_friction_ros.core.scenarios import Scenario
 import numpy as np
+from sim_plant.batch_friction import BatchFriction
 from sim_plant.batch_plant import BatchCoulombPlant
+from sim_plant.batch_substep import BatchSubstepPlant
 from sim_plant.sensor import is_exact
 
 __all__ = ['batch_key', 'build_group', 'fallback_reason', 'GroupError']
@@ -32,12 +36,6 @@ def fallback_reason(scenario: Scenario) -> str | None:
     """Return why ``scenario`` is not batched (a short phrase), or None when it is."""
     p = scenario.params
     plant, est, ctl = p['plant'], p['estimator'], p['controller']
-    if plant['model'] != 'single_mass':
-        return f'plant model {plant["model"]}'
-    if plant['friction_law'] != 'constant':
-        return f'friction law {plant["friction_law"]}'
-    if any(plant['viscous']) or any(plant['stribeck_excess']):
-        return 'viscous or Stribeck friction'
     if not is_exact(plant):
         return 'sensor model'
     if plant['joints'] != plant['command_joints']:
@@ -45,12 +43,12 @@ def fallback_reason(scenario: Scenario) -> str | None:
     if est['law'] not in ('lyapunov', 'fixed'):
         return f'estimator law {est["law"]}'
     if est['law'] == 'lyapunov':
-        if est['model'] != 'single_mass':
-            return f'estimator model {est["model"]}'
         if any(est['v_eps']) or est['velocity_estimate'] != 'exact':
             return 'estimator dead zone or difference velocity'
-    if ctl['law'] not in ('feedback_linearization', 'sliding_surface'):
+    if ctl['law'] not in ('feedback_linearization', 'sliding_surface', 'computed_torque'):
         return f'control law {ctl["law"]}'
+    if ctl['law'] == 'computed_torque' and ctl['model'] != 'two_link':
+        return 'computed torque on single masses'
     if ctl['direction'] != 'measured' or any(ctl['v_eps']) or ctl['rest_push_min'] != 0.0:
         return 'controller direction for a real sensor'
     return None
@@ -61,13 +59,23 @@ def batch_key(scenario: Scenario) -> tuple | None:
     if fallback_reason(scenario) is not None:
         return None
     p = scenario.params
-    est, ctl = p['estimator'], p['controller']
+    plant, est, ctl = p['plant'], p['estimator'], p['controller']
     lyap = est['law'] == 'lyapunov'
+    closed = _closed_form(plant)
     return (scenario.dt_ns, scenario.steps, len(scenario.joints),
+            plant['model'], plant['friction_law'], closed,
+            0 if closed else plant['substeps'], len(plant['kc_position_harmonics']),
             tuple(p['reference']['shape']), est['law'],
             tuple(est['shape']) if lyap else (), est['sign_mode'] if lyap else '',
-            est['stuck_learning'] if lyap else '', ctl['law'], ctl['sign_mode'],
-            bool(ctl['compensate']))
+            est['stuck_learning'] if lyap else '', est['model'] if lyap else '',
+            bool(est['coupled']) if lyap else False,
+            ctl['law'], ctl['sign_mode'], bool(ctl['compensate']))
+
+
+def _closed_form(plant: dict[str, Any]) -> bool:
+    """Return whether the plant steps in closed form (the scalar Plant's rule)."""
+    return (plant['model'] == 'single_mass' and plant['friction_law'] == 'constant'
+            and not any(plant['viscous']) and not any(plant['stribeck_excess']))
 
 
 def _stack(scenarios: Sequence[Scenario], section: str, key: str) -> np.ndarray:
@@ -80,6 +88,41 @@ def _stack(scenarios: Sequence[Scenario], section: str, key: str) -> np.ndarray:
     return np.asarray(rows, dtype=float)
 
 
+def _arm(scenarios: Sequence[Scenario], section: str) -> tuple:
+    """Return the arm constants of ``section``'s two_link model over the runs."""
+    rows = np.asarray([list(s.params[section]['link_masses'])
+                       + list(s.params[section]['link_lengths'])
+                       + [s.params[section]['gravity']] for s in scenarios], dtype=float)
+    return arm_constants(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4])
+
+
+def _plant(scenarios: Sequence[Scenario], arr) -> Any:
+    """Return the batch plant: closed form for plain Coulomb masses, substeps otherwise."""
+    plant = scenarios[0].params['plant']
+    if _closed_form(plant):
+        return BatchCoulombPlant(mass=arr('plant', 'mass'), kc=arr('plant', 'kc'),
+                                 effort_limit=arr('plant', 'effort_limit'),
+                                 x0=arr('plant', 'initial_position'),
+                                 v0=arr('plant', 'initial_velocity'))
+
+    def per_run(key: str) -> np.ndarray:
+        return np.asarray([s.params['plant'][key] for s in scenarios], dtype=float)
+
+    friction = BatchFriction(
+        law=plant['friction_law'], kc=arr('plant', 'kc').T.copy(),
+        viscous=arr('plant', 'viscous').T.copy(),
+        excess=arr('plant', 'stribeck_excess').T.copy(), vs=per_run('stribeck_velocity'),
+        time_amplitudes=per_run('kc_time_amplitudes'), time_switch=per_run('kc_time_switch'),
+        time_omega=per_run('kc_time_omega'), harmonics=per_run('kc_position_harmonics'),
+        position_period=per_run('kc_position_period'))
+    model = {'arm': _arm(scenarios, 'plant')} if plant['model'] == 'two_link' else \
+        {'mass': per_run('mass')}
+    return BatchSubstepPlant(friction=friction, effort_limit=arr('plant', 'effort_limit'),
+                             x0=arr('plant', 'initial_position'),
+                             v0=arr('plant', 'initial_velocity'),
+                             substeps=plant['substeps'], **model)
+
+
 def build_group(scenarios: Sequence[Scenario]) -> dict[str, Any]:
     """Return the batch plant, reference, estimator and controller of runs with one key."""
     keys = {batch_key(s) for s in scenarios}
@@ -90,16 +133,19 @@ def build_group(scenarios: Sequence[Scenario]) -> dict[str, Any]:
     def arr(section: str, key: str) -> np.ndarray:
         return _stack(scenarios, section, key)
 
-    plant = BatchCoulombPlant(mass=arr('plant', 'mass'), kc=arr('plant', 'kc'),
-                              effort_limit=arr('plant', 'effort_limit'),
-                              x0=arr('plant', 'initial_position'),
-                              v0=arr('plant', 'initial_velocity'))
+    plant = _plant(scenarios, arr)
     reference = BatchReference(shapes=first['reference']['shape'],
                                amplitude=arr('reference', 'amplitude'),
                                period=arr('reference', 'period'),
                                offset=arr('reference', 'offset'))
     est = first['estimator']
-    if est['law'] == 'lyapunov':
+    if est['law'] == 'lyapunov' and est['model'] == 'two_link':
+        estimator = BatchCoupledLyapunov(
+            arm=_arm(scenarios, 'estimator'), shapes=est['shape'], k=arr('estimator', 'k'),
+            mu=arr('estimator', 'mu'), khat_initial=arr('estimator', 'khat_initial'),
+            khat_max=arr('estimator', 'khat_max'), coupled=bool(est['coupled']),
+            intent=est['sign_mode'] == 'intent', stuck_learning=est['stuck_learning'])
+    elif est['law'] == 'lyapunov':
         estimator = BatchLyapunov(shapes=est['shape'], k=arr('estimator', 'k'),
                                   mu=arr('estimator', 'mu'), mass=arr('estimator', 'mass'),
                                   khat_initial=arr('estimator', 'khat_initial'),
@@ -110,6 +156,13 @@ def build_group(scenarios: Sequence[Scenario]) -> dict[str, Any]:
         estimator = BatchFixed(khat_initial=arr('estimator', 'khat_initial'),
                                khat_max=arr('estimator', 'khat_max'))
     ctl = first['controller']
+    if ctl['law'] == 'computed_torque':
+        controller = BatchComputedTorque(
+            arm=_arm(scenarios, 'controller'), kp=arr('controller', 'kp'),
+            kv=arr('controller', 'kv'), effort_limit=arr('controller', 'effort_limit'),
+            intent=ctl['sign_mode'] == 'intent', compensate=bool(ctl['compensate']))
+        return {'plant': plant, 'reference': reference, 'estimator': estimator,
+                'controller': controller}
     if ctl['law'] == 'feedback_linearization':
         gains = {'g1': arr('controller', 'g1'), 'g2': arr('controller', 'g2')}
     else:

@@ -20,8 +20,8 @@ import pytest
 FIELDS = ('khat', 'x', 'v', 'u', 'xd', 'kc')
 BATCHED = ['fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c',
            'fig4e']
-FALLBACK = ['fig3a_encoder', 'fig3e_noisy', 'fig5', 'fig5_fast', 'fig5_nocomp', 'fig6',
-            'fig6_gradient', 'fig8', 'fig8_gradient']
+ARM = ['fig5', 'fig5_fast', 'fig5_nocomp']
+FALLBACK = ['fig3a_encoder', 'fig3e_noisy', 'fig6', 'fig6_gradient', 'fig8', 'fig8_gradient']
 
 
 def _worst(trace, expected) -> dict[str, float]:
@@ -46,6 +46,15 @@ def test_paper_scenarios_batched_together_equal_simulate():
         assert max(worst.values()) <= 1e-12, (BATCHED[i], worst)
         assert np.array_equal(trace.t, simulate(scenarios[i]).t)
     assert seen == set(range(len(BATCHED)))
+
+
+def test_arm_scenarios_batched_equal_simulate():
+    scenarios = [load_scenario(name) for name in ARM]
+    assert len(plan(scenarios).chunks) == 2         # fig5 and fig5_fast step together
+    for i, trace, engine in run_all(scenarios):
+        assert engine == 'batch'
+        worst = _worst(trace, simulate(scenarios[i]))
+        assert max(worst.values()) <= 1e-12, (ARM[i], worst)
 
 
 @pytest.mark.parametrize('name', FALLBACK)
@@ -119,3 +128,62 @@ def test_random_settings_equal_simulate():
         saturated += bool(limits) and bool(np.any(np.abs(expected.u[:, 0]) >= min(limits)))
     assert min(stuck, breakaway, reversal, saturated) >= 20, \
         (stuck, breakaway, reversal, saturated)
+
+
+def _random_general(rng: np.random.Generator) -> tuple[str, list[str]]:
+    """Return a scenario and settings for the substep plant: the arm or varying friction."""
+    if rng.uniform() < 0.5:
+        sets = [f'plant.kc=[{rng.uniform(0.0, 600.0)!r}, {rng.uniform(0.0, 200.0)!r}]',
+                f'plant.initial_velocity=[{float(rng.choice([0.0, rng.uniform(-1, 1)]))!r}, '
+                f'0.0]',
+                f'reference.amplitude=[{rng.uniform(0.02, 1.5)!r}, {rng.uniform(0.02, 5.0)!r}]',
+                f'reference.shape={rng.choice(["sine", "square", "constant"])}',
+                f'estimator.law={rng.choice(["lyapunov", "lyapunov", "fixed"])}',
+                f'estimator.k=[{rng.uniform(1.0, 300.0)!r}, {rng.uniform(1.0, 300.0)!r}]',
+                f'estimator.mu={rng.uniform(0.5, 3.0)!r}',
+                f'estimator.shape=[{rng.choice(SHAPES)}, {rng.choice(SHAPES)}]',
+                f'estimator.coupled={bool(rng.uniform() < 0.7)}',
+                f'estimator.stuck_learning={rng.choice(["both", "raise_only", "hold"])}',
+                f'estimator.sign_mode={rng.choice(["intent", "velocity"])}',
+                f'estimator.khat_initial=[{rng.uniform(0.0, 500.0)!r}, 0.0]',
+                f'controller.sign_mode={rng.choice(["intent", "velocity"])}',
+                f'controller.kp={rng.uniform(50.0, 400.0)!r}',
+                f'controller.kv={rng.uniform(5.0, 40.0)!r}']
+        if rng.uniform() < 0.4:
+            sets.append(f'plant.effort_limit=[{rng.uniform(100.0, 900.0)!r}, '
+                        f'{rng.uniform(50.0, 300.0)!r}]')
+        if rng.uniform() < 0.3:
+            sets.append(f'plant.viscous=[{rng.uniform(0.0, 20.0)!r}, 0.0]')
+        return 'fig5', sets
+    law = str(rng.choice(['time_periodic', 'position_periodic', 'constant']))
+    sets = [f'plant.friction_law={law}', f'plant.kc={rng.uniform(0.0, 300.0)!r}',
+            f'plant.viscous={float(rng.choice([0.0, rng.uniform(0.0, 30.0)]))!r}',
+            f'plant.stribeck_excess={float(rng.choice([0.0, rng.uniform(0.0, 50.0)]))!r}',
+            f'plant.stribeck_velocity={rng.uniform(0.005, 0.2)!r}',
+            f'plant.substeps={int(rng.choice([1, 4, 10]))}',
+            f'reference.shape={rng.choice(["sine", "square"])}',
+            f'reference.amplitude={rng.uniform(0.02, 1.5)!r}',
+            f'estimator.shape={rng.choice(SHAPES)}', f'estimator.k={rng.uniform(1, 300)!r}',
+            f'estimator.mu={rng.uniform(0.5, 3.0)!r}',
+            f'controller.law={rng.choice(["feedback_linearization", "sliding_surface"])}']
+    if rng.uniform() < 0.4:
+        sets.append(f'plant.effort_limit={rng.uniform(20.0, 400.0)!r}')
+    return 'fig3a', sets
+
+
+SHAPES = ['exponential', 'power', 'log_sigmoid']
+
+
+def test_random_arm_and_varying_friction_settings_equal_simulate():
+    rng = np.random.default_rng(5)
+    scenarios = [load_scenario(*_random_general(rng), duration=0.5) for _ in range(40)]
+    assert len(plan(scenarios).fallback) == 0
+    arm = stuck = 0
+    for i, trace, engine in run_all(scenarios):
+        assert engine == 'batch'
+        expected = simulate(scenarios[i])
+        err = _worst(trace, expected)
+        assert max(err.values()) <= 1e-12, (i, err)
+        arm += len(trace.joints) == 2
+        stuck += bool(np.any(expected.v[1:] == 0.0))
+    assert arm >= 10 and stuck >= 10, (arm, stuck)

@@ -1,0 +1,39 @@
+r"""
+The two-link arm's rigid-body terms over many runs (numpy arrays), eqs. 31-33.
+
+The same products as :meth:`adaptive_friction_ros.core.dynamics.ArmDynamics.terms`, in the
+same order, elementwise over runs: :func:`arm_constants` takes per-run masses (kg), lengths
+(m) and gravity (m/s^2) and returns the seven constant factors; :func:`arm_terms` returns
+``(M11, M12, M22, b1, b2)`` (kg m^2 and N m, each shaped like the angles) with b = V + G.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ['arm_constants', 'arm_terms', 'ArmConstants']
+
+#: (k22, k12, k11, k11c, kh, kg2, kg1): l2^2 m2, l1 l2 m2, l1^2 (m1 + m2), 2 l1 l2 m2,
+#: m2 l1 l2, m2 l2 g, (m1 + m2) l1 g, each an array over runs.
+ArmConstants = tuple
+
+
+def arm_constants(m1: np.ndarray, m2: np.ndarray, l1: np.ndarray, l2: np.ndarray,
+                  g: np.ndarray) -> ArmConstants:
+    """Return the constant factors of the arm's terms for per-run parameters."""
+    return (l2 * l2 * m2, l1 * l2 * m2, l1 * l1 * (m1 + m2), 2.0 * l1 * l2 * m2,
+            m2 * l1 * l2, m2 * l2 * g, (m1 + m2) * l1 * g)
+
+
+def arm_terms(k: ArmConstants, th0: np.ndarray, th1: np.ndarray, w0: np.ndarray | float,
+              w1: np.ndarray | float) -> tuple[np.ndarray, ...]:
+    """Return (M11, M12, M22, b1, b2) at angles (th0, th1) and velocities (w0, w1)."""
+    k22, k12, k11, k11c, kh, kg2, kg1 = k
+    c2 = np.cos(th1)
+    m12 = k22 + k12 * c2
+    m11 = k22 + k11c * c2 + k11
+    h = kh * np.sin(th1)
+    g2 = kg2 * np.cos(th0 + th1)
+    b1 = -h * w1 * w1 - 2.0 * h * w0 * w1 + g2 + kg1 * np.cos(th0)
+    b2 = h * w0 * w0 + g2
+    return m11, m12, k22, b1, b2
