@@ -16,7 +16,9 @@ from typing import Any, Sequence
 from adaptive_friction_ros.batch.arm_laws import BatchComputedTorque, BatchCoupledLyapunov
 from adaptive_friction_ros.batch.controller import BatchController
 from adaptive_friction_ros.batch.estimator import BatchFixed, BatchLyapunov
+from adaptive_friction_ros.batch.memory_laws import BatchPeriodic, BatchStatePeriodic
 from adaptive_friction_ros.batch.reference import BatchReference
+from adaptive_friction_ros.batch.sliding_laws import BatchGradient
 from adaptive_friction_ros.core.batch_dynamics import arm_constants
 from adaptive_friction_ros.core.scenarios import Scenario
 import numpy as np
@@ -40,8 +42,6 @@ def fallback_reason(scenario: Scenario) -> str | None:
         return 'sensor model'
     if plant['joints'] != plant['command_joints']:
         return 'plant joints in another order'
-    if est['law'] not in ('lyapunov', 'fixed'):
-        return f'estimator law {est["law"]}'
     if est['law'] == 'lyapunov':
         if any(est['v_eps']) or est['velocity_estimate'] != 'exact':
             return 'estimator dead zone or difference velocity'
@@ -68,8 +68,42 @@ def batch_key(scenario: Scenario) -> tuple | None:
             tuple(p['reference']['shape']), est['law'],
             tuple(est['shape']) if lyap else (), est['sign_mode'] if lyap else '',
             est['stuck_learning'] if lyap else '', est['model'] if lyap else '',
-            bool(est['coupled']) if lyap else False,
+            bool(est['coupled']) if lyap else False, _memory_key(est),
             ctl['law'], ctl['sign_mode'], bool(ctl['compensate']))
+
+
+def _memory_key(est: dict[str, Any]) -> tuple:
+    """Return what the runs of a section-4 law must share (the grid or the table)."""
+    if est['law'] == 'periodic':
+        return (est['sign_mode'], est['period_T'], est['memory_filter'],
+                est['memory_projection'])
+    if est['law'] == 'state_periodic':
+        return (est['sign_mode'], est['cell_size'], est['position_period'],
+                est['position_min'], est['position_max'], est['memory_projection'])
+    if est['law'] == 'gradient':
+        return (est['sign_mode'],)
+    return ()
+
+
+def _section4(scenarios: Sequence[Scenario], arr) -> Any:
+    """Return the batch periodic, state-periodic or gradient law of the runs."""
+    est = scenarios[0].params['estimator']
+    common = {'alpha': arr('estimator', 'alpha'), 'lam': arr('estimator', 'lambda'),
+              'mass': arr('estimator', 'mass'),
+              'effort_limit': arr('estimator', 'effort_limit'),
+              'khat_initial': arr('estimator', 'khat_initial'),
+              'khat_max': arr('estimator', 'khat_max'),
+              'intent': est['sign_mode'] == 'intent'}
+    if est['law'] == 'gradient':
+        return BatchGradient(gamma=arr('estimator', 'gradient_gain'), **common)
+    if est['law'] == 'periodic':
+        return BatchPeriodic(gain=arr('estimator', 'gain_P'), period=est['period_T'],
+                             rate_hz=est['rate_hz'], filtered=est['memory_filter'],
+                             projected=est['memory_projection'], **common)
+    return BatchStatePeriodic(gain=arr('estimator', 'gain_P'), cell=est['cell_size'],
+                              spatial_period=est['position_period'],
+                              x_min=est['position_min'], x_max=est['position_max'],
+                              projected=est['memory_projection'], **common)
 
 
 def _closed_form(plant: dict[str, Any]) -> bool:
@@ -145,6 +179,8 @@ def build_group(scenarios: Sequence[Scenario]) -> dict[str, Any]:
             mu=arr('estimator', 'mu'), khat_initial=arr('estimator', 'khat_initial'),
             khat_max=arr('estimator', 'khat_max'), coupled=bool(est['coupled']),
             intent=est['sign_mode'] == 'intent', stuck_learning=est['stuck_learning'])
+    elif est['law'] in ('periodic', 'state_periodic', 'gradient'):
+        estimator = _section4(scenarios, arr)
     elif est['law'] == 'lyapunov':
         estimator = BatchLyapunov(shapes=est['shape'], k=arr('estimator', 'k'),
                                   mu=arr('estimator', 'mu'), mass=arr('estimator', 'mass'),

@@ -21,7 +21,8 @@ FIELDS = ('khat', 'x', 'v', 'u', 'xd', 'kc')
 BATCHED = ['fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a', 'fig4c',
            'fig4e']
 ARM = ['fig5', 'fig5_fast', 'fig5_nocomp']
-FALLBACK = ['fig3a_encoder', 'fig3e_noisy', 'fig6', 'fig6_gradient', 'fig8', 'fig8_gradient']
+SECTION4 = ['fig6', 'fig6_gradient', 'fig8', 'fig8_gradient']
+FALLBACK = ['fig3a_encoder', 'fig3e_noisy']
 
 
 def _worst(trace, expected) -> dict[str, float]:
@@ -55,6 +56,56 @@ def test_arm_scenarios_batched_equal_simulate():
         assert engine == 'batch'
         worst = _worst(trace, simulate(scenarios[i]))
         assert max(worst.values()) <= 1e-12, (ARM[i], worst)
+
+
+@pytest.mark.parametrize('name', SECTION4)
+def test_section4_scenarios_batched_equal_simulate(name):
+    scenario = load_scenario(name)              # 30 s each
+    (i, trace, engine), = run_all([scenario])
+    assert engine == 'batch'
+    worst = _worst(trace, simulate(scenario))
+    assert max(worst.values()) <= 1e-12, (name, worst)
+
+
+def _random_section4(rng: np.random.Generator) -> tuple[str, list[str]]:
+    """Return fig6 or fig8 with random gains, limits, grids and tables (section-4 laws)."""
+    name = str(rng.choice(['fig6', 'fig8']))
+    law = str(rng.choice(['gradient', 'periodic' if name == 'fig6' else 'state_periodic']))
+    alpha, lam, mass = rng.uniform(3.0, 20.0), rng.uniform(3.0, 20.0), rng.uniform(0.5, 2.0)
+    limit = float(rng.choice([0.0, rng.uniform(40.0, 200.0)]))
+    sets = [f'estimator.law={law}', f'estimator.alpha={alpha!r}', f'controller.alpha={alpha!r}',
+            f'estimator.lambda={lam!r}', f'controller.lambda={lam!r}',
+            f'estimator.mass={mass!r}', f'controller.mass={mass!r}',
+            f'plant.mass={rng.uniform(0.5, 2.0)!r}', f'plant.kc={rng.uniform(0.0, 100.0)!r}',
+            f'controller.effort_limit={limit!r}', f'estimator.effort_limit={limit!r}',
+            f'estimator.gain_P={rng.uniform(10.0, 300.0)!r}',
+            f'estimator.gradient_gain={rng.uniform(10.0, 300.0)!r}',
+            f'estimator.khat_initial={rng.uniform(0.0, 60.0)!r}',
+            f'estimator.sign_mode={rng.choice(["intent", "velocity"])}',
+            f'controller.sign_mode={rng.choice(["intent", "velocity"])}',
+            f'estimator.memory_projection={bool(rng.uniform() < 0.3)}',
+            f'reference.amplitude={rng.uniform(0.02, 1.5)!r}',
+            f'reference.shape={rng.choice(["sine", "square"])}']
+    if law == 'periodic':
+        sets += [f'estimator.period_T={float(rng.choice([2.0, rng.uniform(0.5, 3.0)]))!r}',
+                 f'estimator.memory_filter={bool(rng.uniform() < 0.5)}']
+    if law == 'state_periodic':
+        sets += [f'estimator.cell_size={rng.uniform(0.001, 0.05)!r}',
+                 f'estimator.position_period={float(rng.choice([0.0, 1.0, 0.37]))!r}']
+    return name, sets
+
+
+def test_random_section4_settings_equal_simulate():
+    rng = np.random.default_rng(11)
+    scenarios = [load_scenario(*_random_section4(rng), duration=3.0) for _ in range(30)]
+    assert len(plan(scenarios).fallback) == 0
+    laws = set()
+    for i, trace, engine in run_all(scenarios):
+        assert engine == 'batch'
+        err = _worst(trace, simulate(scenarios[i]))
+        assert max(err.values()) <= 1e-12, (i, err)
+        laws.add(scenarios[i].params['estimator']['law'])
+    assert laws == {'gradient', 'periodic', 'state_periodic'}
 
 
 @pytest.mark.parametrize('name', FALLBACK)
