@@ -2,7 +2,8 @@
 The settings of a sweep: axes from ``--grid KEY=SPEC``, expanded to one override list a run.
 
 ``SPEC`` is a range ``a:b:step`` (a, a + step, ... up to b inclusive, to a relative 1e-9 of
-the step), a list ``v1,v2,...`` (numbers or words, e.g. ``exponential,power``) or one value.
+the step), a list ``v1,v2,...`` (numbers, words such as ``exponential,power``, or per-joint
+arrays in brackets such as ``[10, 100],[150, 100]``) or one value.
 ``KEY`` is any ``--set`` key (``node.param``).  :func:`grid_runs` takes the product of the
 axes (the first axis varies slowest); :func:`random_runs` draws N settings with a seeded
 generator (a range axis uniformly in ``[a, b]``, a list axis one of its values).  Every
@@ -89,10 +90,22 @@ def parse_axis(text: str) -> Axis:
             raise GridError(f'{where}: {count} values, more than {MAX_RUNS}')
         values = [float(f'{low + i * step:.12g}') for i in range(count)]
         return Axis(key=key, values=values, low=low, high=high)
-    words = [w.strip() for w in spec.split(',')]
+    words = [w.strip() for w in _split(spec)]
     if any(not w for w in words):
         raise GridError(f'{where}: empty value in the list {spec!r}')
     return Axis(key=key, values=[_word(w) for w in words])
+
+
+def _split(spec: str) -> list[str]:
+    """Split a list on the commas outside brackets (``[10, 100],[20, 100]``: two values)."""
+    parts, depth, start = [], 0, 0
+    for i, ch in enumerate(spec):
+        depth += (ch == '[') - (ch == ']')
+        if ch == ',' and depth == 0:
+            parts.append(spec[start:i])
+            start = i + 1
+    parts.append(spec[start:])
+    return parts
 
 
 def _override(key: str, value: Any) -> str:
