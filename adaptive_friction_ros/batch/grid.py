@@ -20,7 +20,8 @@ from typing import Any, Sequence
 from adaptive_friction_ros.core.params import ParameterError, parse_override
 import numpy as np
 
-__all__ = ['Axis', 'GridError', 'parse_axis', 'grid_runs', 'random_runs', 'MAX_RUNS']
+__all__ = ['Axis', 'GridError', 'parse_axis', 'parse_axes', 'grid_runs', 'random_runs',
+           'MAX_RUNS']
 
 #: The largest sweep accepted (a typo in a step would otherwise ask for billions of runs).
 MAX_RUNS = 1_000_000
@@ -94,6 +95,16 @@ def parse_axis(text: str) -> Axis:
     if any(not w for w in words):
         raise GridError(f'{where}: empty value in the list {spec!r}')
     return Axis(key=key, values=[_word(w) for w in words])
+
+
+def parse_axes(texts: Sequence[str]) -> list[Axis]:
+    """Parse every ``--grid`` option (:func:`parse_axis`); refuse a key swept twice."""
+    axes = [parse_axis(text) for text in texts]
+    keys = [a.key for a in axes]
+    twice = sorted({k for k in keys if keys.count(k) > 1})
+    if twice:
+        raise GridError('--grid: a key is swept twice: ' + ', '.join(twice))
+    return axes
 
 
 def _split(spec: str) -> list[str]:

@@ -38,6 +38,10 @@ def fallback_reason(scenario: Scenario) -> str | None:
     """Return why ``scenario`` is not batched (a short phrase), or None when it is."""
     p = scenario.params
     plant, est, ctl = p['plant'], p['estimator'], p['controller']
+    if plant['backend'] != 'native':
+        return f'{plant["backend"]} plant'
+    if 'mujoco' in (est.get('model_source'), ctl.get('model_source')):
+        return 'M and V + G from MuJoCo'
     if not is_exact(plant):
         return 'sensor model'
     if plant['joints'] != plant['command_joints']:

@@ -51,7 +51,7 @@ def setting_overrides(fixed: Sequence[str],
     Only ``estimator.*`` keys apply: the bag holds the plant, the reference and the
     controller.  Raises :class:`EstimateError` (or GridError) with one line.
     """
-    from adaptive_friction_ros.cli.grid import parse_axes, settings
+    from adaptive_friction_ros.batch.grid import grid_runs, parse_axes
     axes = parse_axes(grid)
     keys = [item.split('=', 1)[0].strip() for item in fixed] + [a.key for a in axes]
     from adaptive_friction_ros.core.params import ParameterError, spec_for
@@ -63,7 +63,7 @@ def setting_overrides(fixed: Sequence[str],
             spec_for('estimator', key.split('.', 1)[1])
         except ParameterError as exc:
             raise EstimateError(str(exc)) from None
-    return list(fixed), settings(axes)
+    return list(fixed), [dict(run) for run in grid_runs(axes)]
 
 
 def _sections(scenario: str, fixed: list[str], combos: list[dict],
@@ -245,7 +245,7 @@ def table(summary: dict) -> list[str]:
 def run_estimate(args: Any, bag: Path, out: Path, progress: Any) -> int:
     """Run ``analyze --estimate`` from parsed arguments; return the exit status."""
     from adaptive_friction_ros.bag import BagError
-    from adaptive_friction_ros.cli.grid import GridError
+    from adaptive_friction_ros.batch.grid import GridError
     from adaptive_friction_ros.core.replay import ReplayError
     from adaptive_friction_ros.core.scenarios import ScenarioError
     joints = None

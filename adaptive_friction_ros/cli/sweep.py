@@ -13,7 +13,7 @@ from pathlib import Path
 import sys
 import time
 
-from adaptive_friction_ros.batch.grid import grid_runs, GridError, parse_axis, random_runs
+from adaptive_friction_ros.batch.grid import grid_runs, GridError, parse_axes, random_runs
 from adaptive_friction_ros.batch.runner import plan
 from adaptive_friction_ros.batch.sweep import check_axes, load_runs, run_sweep, SweepError
 from adaptive_friction_ros.batch.table import flat_row, summary, write_csv
@@ -59,10 +59,7 @@ def main(args: list[str] | None = None) -> int:
     if ns.jobs < 1:
         fail(PROG, f'--jobs must be >= 1, got {ns.jobs}')
     try:
-        axes = [parse_axis(text) for text in ns.axes]
-        keys = [a.key for a in axes]
-        if len(set(keys)) != len(keys):
-            raise GridError('a key is swept twice: ' + ', '.join(keys))
+        axes = parse_axes(ns.axes)
         runs = (random_runs(axes, ns.random, ns.seed) if ns.random is not None
                 else grid_runs(axes))
         check_axes(ns.scenario, ns.overrides, axes)

@@ -22,7 +22,8 @@ BATCHED = ['fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fig4a',
            'fig4e']
 ARM = ['fig5', 'fig5_fast', 'fig5_nocomp']
 SECTION4 = ['fig6', 'fig6_gradient', 'fig8', 'fig8_gradient']
-FALLBACK = ['fig3a_encoder', 'fig3e_noisy']
+FALLBACK = ['fig3a_encoder', 'fig3a_noisy', 'fig3e_noisy', 'fig5_encoder', 'fig3a_mujoco',
+            'fig5_mujoco', 'arm3_mujoco']
 
 
 def _worst(trace, expected) -> dict[str, float]:
@@ -116,6 +117,16 @@ def test_other_scenarios_fall_back_with_a_reason(name):
     (i, trace, engine), = run_all([scenario])
     assert engine == 'simulate'
     assert max(_worst(trace, simulate(scenario)).values()) == 0.0
+
+
+def test_a_mujoco_plant_is_never_stepped_with_the_native_physics():
+    """Without the dead zone the MuJoCo slider's settings look batchable: the backend says no."""
+    scenario = load_scenario('fig3a_mujoco', ['estimator.v_eps=[0.0]', 'controller.v_eps=[0.0]'],
+                             duration=0.05)
+    assert fallback_reason(scenario) == 'mujoco plant'
+    native = load_scenario('fig5', ['estimator.model_source=mujoco',
+                                    'estimator.model_file=models/two_link.xml'], duration=0.05)
+    assert fallback_reason(native) == 'M and V + G from MuJoCo'
 
 
 def _random_overrides(rng: np.random.Generator) -> list[str]:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from adaptive_friction_ros.batch.grid import grid_runs, GridError, overrides, parse_axis, \
-    random_runs
+from adaptive_friction_ros.batch.grid import grid_runs, GridError, overrides, parse_axes, \
+    parse_axis, random_runs
 from adaptive_friction_ros.batch.table import flat_row, main_value
 import pytest
 
@@ -47,6 +47,13 @@ def test_bad_axes_are_refused(text):
     with pytest.raises(GridError) as info:
         parse_axis(text)
     assert '\n' not in str(info.value)
+
+
+def test_a_key_swept_twice_is_refused_by_name():
+    with pytest.raises(GridError, match='^--grid: a key is swept twice: estimator.k$'):
+        parse_axes(['estimator.k=1,2', 'plant.kc=5', 'estimator.k=3'])
+    assert [a.key for a in parse_axes(['estimator.k=1,2', 'plant.kc=5'])] == ['estimator.k',
+                                                                              'plant.kc']
 
 
 def test_rows_flatten_per_joint_metrics_by_joint_name():

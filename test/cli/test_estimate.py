@@ -177,7 +177,7 @@ def _bag_without_effort(path):
     (('--set', 'estimator.nonsense=1'), 'unknown parameter'),
     (('--grid', 'estimator.k='), 'empty grid'),
     (('--grid', 'estimator.k=-10:100:10'), 'estimator.k'),
-    (('--grid', 'estimator.k=300:10:10'), 'empty range'),
+    (('--grid', 'estimator.k=300:10:10'), 'empty grid'),
     (('--set', 'plant.kc=[50]'), 'only estimator parameters'),
     (('--scenario', 'no_such_scenario'), 'unknown scenario'),
     (('--scenario', 'fig5'), 'joint2 not in joint_states'),
