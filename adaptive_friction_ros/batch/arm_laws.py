@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from adaptive_friction_ros.batch.shaping import chord
+from adaptive_friction_ros.core.shaping_batch import chord
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
 import numpy as np
 

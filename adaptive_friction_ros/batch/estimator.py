@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from adaptive_friction_ros.batch.shaping import chord
+from adaptive_friction_ros.core.shaping_batch import chord
 import numpy as np
 
 __all__ = ['BatchEstimatorError', 'BatchFixed', 'BatchLyapunov']

@@ -1,71 +1,90 @@
 r"""
-The chord slopes of :mod:`.shaping` over arrays of speeds (numpy), for batched estimators.
+Chord slopes of the shaping functions over arrays (EQUATIONS.md section 2), numpy.
 
-``chord(name, k, mu, s0, s1)`` returns, elementwise, what ``make_shaping(name, k, mu).chord``
-returns for each pair of speeds (m/s, rad/s):
-:math:`\sigma = (g(s_1) - g(s_0)) / (s_1 - s_0)`, or :math:`g'(s_0)` where the speeds are
-equal, by the same cancellation-free formulas (the exponential and log-sigmoid shapes
-through expm1 / log1p, the power shape through :math:`k s_0^\mu
-\mathrm{expm1}(\mu\,\mathrm{log1p}(\Delta s / s_0)) / \Delta s`); numpy's functions may
-differ from :mod:`math`'s by an ulp, nothing more.
+:func:`chord` returns :math:`\sigma = (g(s_1) - g(s_0)) / (s_1 - s_0)`, or :math:`g'(s_0)`
+where the speeds are equal, elementwise, for one shape whose gain ``k`` and rate ``mu`` are
+numbers or arrays (one per run, for the batch engine; one per setting, for the replay of
+recorded states): the same branches and float operations as
+:meth:`adaptive_friction_ros.core.shaping.Shaping.chord` (power :math:`g = k|v|^\mu`,
+exponential :math:`g = -k e^{-\mu|v|}`, log-sigmoid :math:`g = -k \ln(1 + e^{-\mu|v|})`),
+so each element equals the scalar chord to rounding.  Speeds in m/s (rad/s); the slope in
+the units of g per m/s.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ['chord']
+__all__ = ['chord', 'ShapingError', 'SHAPES']
 
-#: As in :mod:`.shaping`: above this argument expm1 overflows; the plain difference is exact.
+#: Above this argument the scalar chord takes the difference of values (no expm1).
 _EXPM1_MAX = 700.0
 
+SHAPES = ('power', 'exponential', 'log_sigmoid')
 
-def _power(k: float, mu: float, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+
+class ShapingError(ValueError):
+    """An unknown shape name."""
+
+
+def _power(k: np.ndarray, mu: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
     ds = hi - lo
-    if mu == 1.0:
-        at_zero = k
-    else:
-        at_zero = 0.0 if mu > 1.0 else np.inf
-    safe_lo = np.where(lo > 0.0, lo, 1.0)
-    slope = np.where(lo == 0.0, at_zero, k * mu * safe_lo ** (mu - 1.0))
-    safe_ds = np.where(ds > 0.0, ds, 1.0)
-    from_rest = k * hi ** (mu - 1.0)
-    moving = k * safe_lo ** mu * np.expm1(mu * np.log1p(safe_ds / safe_lo)) / safe_ds
-    return np.where(ds == 0.0, slope, np.where(lo == 0.0, from_rest, moving))
+    out = k * lo ** mu * np.expm1(mu * np.log1p(ds / lo)) / ds
+    from_rest = lo == 0.0
+    if np.count_nonzero(from_rest):
+        out = np.where(from_rest, k * hi ** (mu - 1.0), out)
+    equal = ds == 0.0
+    if np.count_nonzero(equal):
+        at_zero = np.where(mu == 1.0, k, np.where(mu > 1.0, 0.0, np.inf))
+        out = np.where(equal, np.where(lo == 0.0, at_zero, k * mu * lo ** (mu - 1.0)), out)
+    return out
 
 
-def _exponential(k: float, mu: float, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+def _exponential(k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
+                 s1: np.ndarray) -> np.ndarray:
     ds = s1 - s0
-    safe = np.where(ds != 0.0, ds, 1.0)
-    slope = k * mu * np.exp(-mu * s0)
+    e0 = np.exp(-mu * s0)
+    out = -k * e0 * np.expm1(-mu * ds) / ds
+    equal = ds == 0.0
+    if np.count_nonzero(equal):
+        out = np.where(equal, k * mu * e0, out)
     big = -mu * ds > _EXPM1_MAX
-    diff = (-k * np.exp(-mu * s1) - -k * np.exp(-mu * s0)) / safe
-    smooth = -k * np.exp(-mu * s0) * np.expm1(np.where(big, 0.0, -mu * ds)) / safe
-    return np.where(ds == 0.0, slope, np.where(big, diff, smooth))
+    if np.count_nonzero(big):
+        out = np.where(big, (-k * np.exp(-mu * s1) - -k * e0) / ds, out)
+    return out
 
 
-def _log_sigmoid(k: float, mu: float, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+def _log_sigmoid(k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
+                 s1: np.ndarray) -> np.ndarray:
     ds = s1 - s0
-    safe = np.where(ds != 0.0, ds, 1.0)
     q0 = np.exp(-mu * s0)
-    slope = k * mu * q0 / (1.0 + q0)
+    out = -k * np.log1p(q0 * np.expm1(-mu * ds) / (1.0 + q0)) / ds
+    equal = ds == 0.0
+    if np.count_nonzero(equal):
+        out = np.where(equal, k * mu * q0 / (1.0 + q0), out)
     big = -mu * ds > _EXPM1_MAX
-    diff = (-k * np.log1p(np.exp(-mu * s1)) - -k * np.log1p(q0)) / safe
-    smooth = -k * np.log1p(q0 * np.expm1(np.where(big, 0.0, -mu * ds)) / (1.0 + q0)) / safe
-    return np.where(ds == 0.0, slope, np.where(big, diff, smooth))
+    if np.count_nonzero(big):
+        v1 = -k * np.log1p(np.exp(-mu * s1))
+        v0 = -k * np.log1p(q0)
+        out = np.where(big, (v1 - v0) / ds, out)
+    return out
 
 
 _CHORDS = {'power': _power, 'exponential': _exponential, 'log_sigmoid': _log_sigmoid}
 
 
-def chord(name: str, k: float, mu: float, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
-    """Return the chord slope of shape ``name`` (gain k, rate mu) between speeds s0 and s1."""
+def chord(shape: str, k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
+          s1: np.ndarray) -> np.ndarray:
+    """
+    Return the chord slope of ``shape`` between speeds ``s0`` and ``s1`` (>= 0).
+
+    Units: those of g per m/s.  The branches not taken divide by zero: numpy's warnings
+    are silenced here.
+    """
     try:
-        fn = _CHORDS[name]
+        fn = _CHORDS[shape]
     except KeyError:
-        raise ValueError(f'unknown shape {name!r}; known: {", ".join(_CHORDS)}') from None
-    s0 = np.asarray(s0, dtype=float)
-    s1 = np.asarray(s1, dtype=float)
+        raise ShapingError(f'unknown shape {shape!r}; known: {", ".join(SHAPES)}') from None
     with np.errstate(all='ignore'):
-        return fn(float(k), float(mu), s0, s1)
+        return fn(k, mu, np.asarray(s0, dtype=float), np.asarray(s1, dtype=float))
