@@ -20,8 +20,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from adaptive_friction_ros.core.shaping_batch import chord
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
+from adaptive_friction_ros.core.shaping_batch import chord
 import numpy as np
 
 __all__ = ['BatchComputedTorque', 'BatchCoupledLyapunov']

@@ -17,9 +17,7 @@ stated explicitly (:data:`REQUIRED`); everything else has the defaults of
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
-import functools
 import math
 import os
 from pathlib import Path
@@ -28,9 +26,10 @@ from typing import Any, Iterable, Mapping
 from adaptive_friction_ros.core.params import (
     check_section, LOOP_SECTIONS, ParameterError, ParamSpec, parse_override, SECTIONS,
     spec_for, validate_section, validate_value)
+from adaptive_friction_ros.core.scenario_files import (list_scenarios, read_yaml, scenario_dirs,
+                                                       scenario_file, ScenarioError)
 from adaptive_friction_ros.core.sensor_params import check_sensor_consistency
 from adaptive_friction_ros.core.timebase import period_ns
-import yaml
 
 __all__ = ['Scenario', 'ScenarioError', 'list_scenarios', 'scenario_file', 'load_scenario',
            'scenario_dirs', 'REQUIRED']
@@ -45,10 +44,6 @@ REQUIRED: dict[str, dict[str, tuple[str, ...]]] = {
 }
 
 _DURATION = ParamSpec('duration', 'float', 10.0, 'Run length, s.', 0.0, 1e7, positive=True)
-
-
-class ScenarioError(ValueError):
-    """A scenario cannot be found or is invalid; the message is one line."""
 
 
 @dataclass
@@ -76,69 +71,6 @@ class Scenario:
     def steps(self) -> int:
         """Return the number of control steps in ``duration``."""
         return int(round(self.duration * 1e9 / self.dt_ns))
-
-
-def scenario_dirs() -> list[Path]:
-    """Directories searched for scenario files, most specific first."""
-    dirs = []
-    if os.environ.get('AFR_SCENARIO_DIR'):
-        dirs.append(Path(os.environ['AFR_SCENARIO_DIR']))
-    here = Path(__file__).resolve()
-    dirs.append(here.parents[2] / 'config' / 'scenarios')            # source tree
-    if len(here.parents) > 5:
-        dirs.append(here.parents[5] / 'share' / 'adaptive_friction_ros' / 'config'
-                    / 'scenarios')                                   # colcon/pip prefix
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            dirs.append(Path(prefix) / 'share' / 'adaptive_friction_ros' / 'config'
-                        / 'scenarios')
-    return [d for d in dirs if d.is_dir()]
-
-
-def list_scenarios() -> list[str]:
-    """Names of the scenarios that can be loaded by name."""
-    names: set[str] = set()
-    for d in scenario_dirs():
-        names.update(p.stem for p in d.glob('*.yaml'))
-    return sorted(names)
-
-
-def scenario_file(name: str) -> Path:
-    """Return the file of scenario ``name``; raise :class:`ScenarioError` if unknown."""
-    for d in scenario_dirs():
-        path = d / f'{name}.yaml'
-        if path.is_file():
-            return path
-    known = ', '.join(list_scenarios()) or '(none found)'
-    raise ScenarioError(f'unknown scenario {name!r}; known scenarios: {known}')
-
-
-def _read_yaml(path: Path) -> dict[str, Any]:
-    """
-    Return the parsed params file (a fresh copy: callers update it).
-
-    Parsed once per file version (path, inode, size, mtime): a sweep loads one scenario thousands
-    of times, and parsing its YAML was nine tenths of each load.
-    """
-    try:
-        stat = path.stat()
-        return copy.deepcopy(_parse_yaml(str(path), stat.st_ino, stat.st_size,
-                                         stat.st_mtime_ns))
-    except OSError:
-        return _parse_yaml.__wrapped__(str(path), -1, -1, -1)
-
-
-@functools.lru_cache(maxsize=64)
-def _parse_yaml(name: str, inode: int, size: int, mtime_ns: int) -> dict[str, Any]:
-    path = Path(name)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ScenarioError(f'{path}: cannot read: {first}') from None
-    if not isinstance(data, dict):
-        raise ScenarioError(f'{path}: expected a mapping of node sections')
-    return data
 
 
 #: The ways a params file can name the node of a section: ``plant``, ``/plant`` and
@@ -277,12 +209,12 @@ def load_scenario(name_or_path: str | Path, overrides: Iterable[str] = (), *,
         raise ScenarioError(f'{path}: no such scenario file')
     sections = LOOP_SECTIONS
     readable = sections + ('recorder',)   # a recorder section is checked, then left to it
-    raw = _sections(_read_yaml(path), path, readable)
+    raw = _sections(read_yaml(path), path, readable)
     origin = {(name, key): path for name in raw for key in raw[name]}
     for extra in map(Path, extra_files):
         if not extra.is_file():
             raise ScenarioError(f'{extra}: no such params file')
-        for name, values in _sections(_read_yaml(extra), extra, readable).items():
+        for name, values in _sections(read_yaml(extra), extra, readable).items():
             raw[name].update(values)
             origin.update({(name, key): extra for key in values})
     launcher = raw.pop('launcher')

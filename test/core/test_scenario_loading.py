@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 import re
 
-from adaptive_friction_ros.core import scenarios
+from adaptive_friction_ros.core import scenario_files, scenarios
 from adaptive_friction_ros.core.scenarios import (
     list_scenarios, load_scenario, Scenario, scenario_dirs, scenario_file, ScenarioError)
 import pytest
@@ -459,14 +459,14 @@ def test_scenario_dirs_most_specific_first(tmp_path, monkeypatch):
 
 
 def test_scenario_dirs_of_an_installed_package(tmp_path, monkeypatch):
-    # PREFIX/lib/pythonX/site-packages/adaptive_friction_ros/core/scenarios.py
+    # PREFIX/lib/pythonX/site-packages/adaptive_friction_ros/core/scenario_files.py
     # finds PREFIX/share/adaptive_friction_ros/config/scenarios
     monkeypatch.delenv('AFR_SCENARIO_DIR', raising=False)
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
     prefix = tmp_path / 'prefix'
     site = prefix / 'lib' / 'python3' / 'site-packages'
-    monkeypatch.setattr(scenarios, '__file__',
-                        str(site / 'adaptive_friction_ros' / 'core' / 'scenarios.py'))
+    monkeypatch.setattr(scenario_files, '__file__',
+                        str(site / 'adaptive_friction_ros' / 'core' / 'scenario_files.py'))
     assert scenario_dirs() == []
     _prefix(tmp_path)
     installed = _prefix(prefix)
@@ -474,7 +474,7 @@ def test_scenario_dirs_of_an_installed_package(tmp_path, monkeypatch):
     (site / 'config' / 'scenarios').mkdir(parents=True)
     assert scenario_dirs() == [site / 'config' / 'scenarios', installed]
     # a module too close to the root for a prefix: no prefix, no error
-    monkeypatch.setattr(scenarios, '__file__', '/afr/core/x/y/scenarios.py')
+    monkeypatch.setattr(scenario_files, '__file__', '/afr/core/x/y/scenario_files.py')
     assert scenario_dirs() == []
 
 
@@ -498,7 +498,7 @@ def test_list_and_find_scenarios(tmp_path, monkeypatch):
 def test_no_scenario_found_anywhere(tmp_path, monkeypatch):
     monkeypatch.delenv('AFR_SCENARIO_DIR', raising=False)
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
-    monkeypatch.setattr(scenarios, '__file__', str(tmp_path / 'a' / 'b' / 'c' / 'scenarios.py'))
+    monkeypatch.setattr(scenario_files, '__file__', str(tmp_path / 'a' / 'b' / 'c' / 'scenario_files.py'))
     assert list_scenarios() == []
     with pytest.raises(ScenarioError,
                        match=r"^unknown scenario 'fig3a'; known scenarios: \(none found\)$"):
