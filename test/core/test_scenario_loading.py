@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 import re
 
-from adaptive_friction_ros.core import scenario_files, scenarios
+from adaptive_friction_ros.core import scenario_files
 from adaptive_friction_ros.core.scenarios import (
     list_scenarios, load_scenario, Scenario, scenario_dirs, scenario_file, ScenarioError)
 import pytest
@@ -498,7 +498,8 @@ def test_list_and_find_scenarios(tmp_path, monkeypatch):
 def test_no_scenario_found_anywhere(tmp_path, monkeypatch):
     monkeypatch.delenv('AFR_SCENARIO_DIR', raising=False)
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
-    monkeypatch.setattr(scenario_files, '__file__', str(tmp_path / 'a' / 'b' / 'c' / 'scenario_files.py'))
+    monkeypatch.setattr(scenario_files, '__file__',
+                        str(tmp_path / 'a' / 'b' / 'c' / 'scenario_files.py'))
     assert list_scenarios() == []
     with pytest.raises(ScenarioError,
                        match=r"^unknown scenario 'fig3a'; known scenarios: \(none found\)$"):
