@@ -20,6 +20,7 @@ from adaptive_friction_ros.core.references import make_reference, Reference
 from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
+from adaptive_friction_ros.fastloop.scalar_loop import scalar_loop
 from sim_plant.command_order import CommandOrder, GraphOrderPlant
 from sim_plant.models import make_plant, Plant
 from sim_plant.sensed_plant import SensedPlant
@@ -44,43 +45,61 @@ class ClosedLoop:
         self.scenario = scenario
         self._last_ns: int | None = None
 
-    def run(self, steps: int, *, progress: Progress | None = None) -> Trace:
-        """Run ``steps`` steps and return their trace (row k = step k)."""
+    def run(self, steps: int, *, progress: Progress | None = None,
+            fast: bool = True) -> Trace:
+        """
+        Run ``steps`` steps and return their trace (row k = step k).
+
+        A one-joint loop that :func:`~adaptive_friction_ros.fastloop.scalar_loop.scalar_loop`
+        covers runs fused in plain floats (the same trace to the bit); ``fast=False``, or any
+        other loop, runs the general n-joint step below.
+        """
+        scn = self.scenario
+        meta = {'estimator': self.estimator.label, 'controller': self.controller.label,
+                'reference': scn.params['reference'] if scn else None,
+                'source': 'offline', 'mode': 'offline'}
+        joints = scn.joints if scn else [f'joint{i + 1}' for i in range(self.plant.n)]
+        name, dt = (scn.name if scn else ''), seconds(self.dt_ns)
+        fused = scalar_loop(self) if fast else None
+        if fused is not None:
+            return fused.trace(steps, progress=progress, meta=meta, scenario=name,
+                               joints=joints, dt=dt)
+        rows = self._run_general(steps, progress)
+        return Trace.from_rows(scenario=name, dt=dt, joints=joints, rows=rows, meta=meta)
+
+    def _run_general(self, steps: int, progress: Progress | None) -> dict[str, list]:
+        """Step the four objects ``steps`` times; return the per-step rows."""
         plant, reference, estimator, controller = (self.plant, self.reference,
                                                    self.estimator, self.controller)
-        cols: dict[str, list] = {name: [] for name in FIELDS}
-        times: list[float] = []
+        update, compute, sample, step = (estimator.update, controller.compute,
+                                         reference.sample, plant.step)
+        dt_ns, last_ns = self.dt_ns, self._last_ns
+        rows: dict[str, list] = {name: [] for name in ('t',) + FIELDS}
+        at, ax, av, axd, avd, aad, akh, akc, au = (rows[n].append for n in rows)
         every = max(1, steps // 20)
         for k in range(steps):
             t_ns = plant.t_ns
             t = seconds(t_ns)
-            dt = 0.0 if self._last_ns is None else seconds(t_ns - self._last_ns)
-            self._last_ns = t_ns
+            dt = 0.0 if last_ns is None else seconds(t_ns - last_ns)
+            last_ns = t_ns
             x, v = plant.x, plant.v
-            ref = reference.sample(t)
-            khat = estimator.update(t=t, dt=dt, x=x, v=v, u=plant.u_applied, ref=ref)
-            u = controller.compute(x=x, v=v, ref=ref, khat=khat)
-            times.append(t)
-            cols['x'].append(x)
-            cols['v'].append(v)
-            cols['xd'].append(ref[0])
-            cols['vd'].append(ref[1])
-            cols['ad'].append(ref[2])
-            cols['khat'].append(khat)
-            cols['kc'].append(plant.true_kc())
-            cols['u'].append(u)
-            plant.step(u, self.dt_ns)
+            ref = sample(t)
+            khat = update(t=t, dt=dt, x=x, v=v, u=plant.u_applied, ref=ref)
+            u = compute(x=x, v=v, ref=ref, khat=khat)
+            at(t)
+            ax(x)
+            av(v)
+            axd(ref[0])
+            avd(ref[1])
+            aad(ref[2])
+            akh(khat)
+            akc(plant.true_kc())
+            au(u)
+            step(u, dt_ns)
+            self._last_ns = last_ns
             if progress is not None and (k % every == 0 or k == steps - 1):
                 progress(k + 1, steps)
-        scn = self.scenario
-        meta = {'estimator': estimator.label, 'controller': controller.label,
-                'reference': scn.params['reference'] if scn else None,
-                'source': 'offline', 'mode': 'offline'}
-        rows = dict(cols, t=times)
-        return Trace.from_rows(scenario=scn.name if scn else '', dt=seconds(self.dt_ns),
-                               joints=scn.joints if scn else [f'joint{i + 1}' for i in
-                                                              range(plant.n)],
-                               rows=rows, meta=meta)
+        return rows
 
 
 def build_closed_loop(scenario: Scenario) -> ClosedLoop:

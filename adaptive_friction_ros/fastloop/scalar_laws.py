@@ -1,0 +1,204 @@
+r"""
+One-joint forms of the reference, the controllers and the simple estimators, in plain floats.
+
+Each ``*_step`` factory takes a core object and returns a function of floats that performs
+the same floating-point operations, in the same order, as the object's own method does for
+a single joint, so the results are the object's to the bit:
+
+* :func:`reference_step` -- ``Reference.sample``: ``ref(t) -> (xd, xd', xd'')``;
+* :func:`controller_step` -- ``Controller.compute`` of the feedback-linearization law
+  :math:`u = \hat k s - g_1 (x - x_d) - g_2 v` or the sliding-surface law
+  :math:`u = \hat k s + m(-\alpha E - \lambda e_v + \ddot x_d)`, with an exact sensor;
+* :func:`estimator_step` -- ``Estimator.update`` of the scalar Lyapunov estimator (chord
+  update :math:`\hat k_1 = \hat k_0 + \sigma[(s u - \hat k_0) dt / m - s \Delta v]`),
+  the fixed estimate and the gradient law :math:`\hat k' = -\gamma s E`; the periodic law
+  is in :mod:`.scalar_periodic`.
+
+Every factory returns ``(step, store)``: ``store()`` writes the state the step carried in
+floats back into the core object, so the object continues where the fast loop stopped.
+``None`` means the object is not covered (another law, n > 1, a real sensor's settings).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+from adaptive_friction_ros.core.control import Controller, FeedbackLinearization, \
+    SlidingSurfaceLaw
+from adaptive_friction_ros.core.estimator_base import Estimator, FixedEstimate
+from adaptive_friction_ros.core.lyapunov import LyapunovEstimator
+from adaptive_friction_ros.core.references import Reference
+from adaptive_friction_ros.core.sliding_laws import GradientLaw
+
+__all__ = ['reference_step', 'controller_step', 'estimator_step']
+
+Store = Callable[[], None]
+
+
+def _nothing() -> None:
+    """Store nothing (a stateless step)."""
+
+
+def reference_step(ref: Reference) -> Callable[[float], tuple[float, float, float]] | None:
+    """Return the one-joint ``Reference.sample`` as ``ref(t) -> (xd, vd, ad)``."""
+    if ref.n != 1:
+        return None
+    shape, a, p, c = ref.shape[0], ref.amplitude[0], ref.period[0], ref.offset[0]
+    if shape == 'square':
+        return lambda t: (c + (a if (t / p) % 1.0 < 0.5 else -a), 0.0, 0.0)
+    if shape == 'sine':
+        w = 2.0 * math.pi / p
+        aw, naww = a * w, -a * w * w     # the products' leading factors, left to right
+        sin, cos = math.sin, math.cos
+
+        def sample(t: float) -> tuple[float, float, float]:
+            wt = w * t
+            sw = sin(wt)
+            return c + a * sw, aw * cos(wt), naww * sw
+        return sample
+    return lambda t: (c, 0.0, 0.0)
+
+
+def controller_step(ctrl: Controller) -> tuple[Callable[..., float], Store] | None:
+    """Return ``(u(x, v, xd, vd, ad, khat), store)`` for a one-joint FL or sliding law."""
+    if ctrl.n != 1 or not ctrl._exact_sensor or type(ctrl) not in (FeedbackLinearization,
+                                                                   SlidingSurfaceLaw):
+        return None
+    intent = ctrl.sign_mode == 'intent'
+    compensate = ctrl.compensate
+    lim = ctrl.effort_limit[0]
+    last = [ctrl.direction[0], ctrl.saturated]
+    if type(ctrl) is FeedbackLinearization:
+        ng1, g2 = -ctrl.g1[0], ctrl.g2[0]
+
+        def push_of(x: float, v: float, xd: float, vd: float, ad: float) -> float:
+            return ng1 * (x - xd) - g2 * v
+    else:
+        nalpha, lam, mass = -ctrl.alpha, ctrl.lam, ctrl.mass
+
+        def push_of(x: float, v: float, xd: float, vd: float, ad: float) -> float:
+            ev = v - vd
+            return mass * (nalpha * (ev + lam * (x - xd)) - lam * ev + ad)
+
+    def compute(x: float, v: float, xd: float, vd: float, ad: float, khat: float) -> float:
+        u = push_of(x, v, xd, vd, ad)
+        if v != 0.0:
+            s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        elif intent:
+            s = 1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)
+        else:
+            s = 0.0
+        last[0] = s
+        if compensate:
+            u += khat * s
+        if lim > 0.0 and abs(u) > lim:
+            u = lim if u > 0.0 else -lim
+            last[1] = True
+        else:
+            last[1] = False
+        return u
+
+    def store() -> None:
+        ctrl.direction = [last[0]]
+        ctrl.saturated = last[1]
+    return compute, store
+
+
+def estimator_step(est: Estimator) -> tuple[Callable[..., float], Store] | None:
+    """Return ``(khat(t, dt, x, v, u, xd, vd, ad), store)`` for a covered one-joint law."""
+    if est.n != 1:
+        return None
+    kind = type(est)
+    if kind is FixedEstimate:
+        khat = est.khat[0]
+        return (lambda t, dt, x, v, u, xd, vd, ad: khat), _nothing
+    if kind is LyapunovEstimator and est._scalar and not est._dead_zone \
+            and not est._mean_effort:
+        return _lyapunov(est)
+    if kind is GradientLaw:
+        return _gradient(est)
+    return None
+
+
+def _lyapunov(est: LyapunovEstimator) -> tuple[Callable[..., float], Store]:
+    """LyapunovEstimator._update_scalar for one joint (no dead zone, exact velocity)."""
+    m = est.dynamics.mass
+    chord = est.shapes[0].chord
+    hi = est.khat_max[0]
+    intent, hold, raise_only = est._intent, est.hold_at_rest, est.raise_only
+    # state: khat, the previous sample (x, v, u) or None, the last dt > 0
+    st = [est.khat[0], None if est._x is None else (est._x[0], est._v[0], est._u[0]), est._dt]
+
+    def update(t: float, dt: float, x: float, v: float, u: float, xd: float, vd: float,
+               ad: float) -> float:
+        prev = st[1]
+        st[1] = (x, v, u)
+        khat = st[0]
+        if prev is None or dt <= 0.0:
+            return khat
+        st[2] = dt
+        w0 = prev[1]
+        if w0 != 0.0 and (v == 0.0 or (w0 > 0.0) != (v > 0.0)):
+            return khat                      # stops or reverses inside the step: hold
+        if v != 0.0:
+            s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        else:
+            s = (1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)) if intent else 0.0
+            if s == 0.0 or hold:
+                return khat
+        if s == 0.0:
+            return khat
+        sigma = chord(abs(w0), abs(v))
+        cap = m / dt
+        if not sigma <= cap:
+            sigma = cap
+        k1 = khat + sigma * ((s * u - khat) * dt / m - (s * (v - w0) if v != 0.0 else 0.0))
+        if raise_only and k1 < khat and w0 == 0.0 and v == 0.0:
+            k1 = khat
+        khat = 0.0 if k1 < 0.0 else (hi if k1 > hi else k1)
+        st[0] = khat
+        return khat
+
+    def store() -> None:
+        est.khat = [st[0]]
+        if st[1] is not None:
+            est._x, est._v, est._u = [st[1][0]], [st[1][1]], [st[1][2]]
+        est._dt = st[2]
+    return update, store
+
+
+def _gradient(est: GradientLaw) -> tuple[Callable[..., float], Store]:
+    """GradientLaw.update for one joint: s and E as the controller's, anti-windup."""
+    hi, gamma, lim = est.khat_max[0], est.gamma, est.effort_limit[0]
+    lam, nalpha, mass, intent = est.lam, -est.alpha, est.mass, est._intent
+    # state: khat, s, held, push of the last update
+    st = [est.khat[0], est.direction[0], est.held[0], getattr(est, '_push', [0.0])[0]]
+
+    def update(t: float, dt: float, x: float, v: float, u: float, xd: float, vd: float,
+               ad: float) -> float:
+        held = lim > 0.0 and abs(u) >= lim
+        ev = v - vd
+        error = 0.0 if held else ev + lam * (x - xd)
+        push = mass * (nalpha * (ev + lam * (x - xd)) - lam * ev + ad) \
+            if v == 0.0 or lim > 0.0 else 0.0
+        if v != 0.0:
+            s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        elif intent:
+            s = 1.0 if push > 0.0 else (-1.0 if push < 0.0 else 0.0)
+        else:
+            s = 0.0
+        khat = st[0]
+        if dt > 0.0:
+            k = khat - gamma * s * error * dt
+            k = 0.0 if k < 0.0 else (hi if k > hi else k)
+            if lim > 0.0 and abs(k * s + push) > lim:
+                held = True
+            else:
+                khat = k
+        st[0], st[1], st[2], st[3] = khat, s, held, push
+        return khat
+
+    def store() -> None:
+        est.khat, est.direction, est.held, est._push = [st[0]], [st[1]], [st[2]], [st[3]]
+    return update, store
