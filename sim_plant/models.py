@@ -25,6 +25,7 @@ from typing import Any, Mapping, Sequence
 from adaptive_friction_ros.core.dynamics import ArmDynamics, make_dynamics, MassDynamics
 from adaptive_friction_ros.core.signs import saturate, sgn
 from adaptive_friction_ros.core.timebase import seconds
+from sim_plant.arm_substep import arm_substeps
 from sim_plant.friction import FrictionModel, make_friction
 
 __all__ = ['Plant', 'make_plant']
@@ -54,6 +55,8 @@ class Plant:
         self._kc_of_x = friction.depends_on_position
         if self._arm:   # one call less per evaluation: the arm's accelerations directly
             self._accelerations = self._arm_accelerations
+            # both joints moving: the substeps in plain floats (the same bits), else _substep
+            self._substeps = arm_substeps(self, self._substep) or self._substeps
         self.reset()
 
     def reset(self) -> None:
@@ -81,9 +84,7 @@ class Plant:
                 x[i], v[i] = self._coulomb_step(i, x[i], v[i], applied[i], dt)
             self.x, self.v = x, v
         else:
-            h = dt / self.substeps
-            for j in range(self.substeps):
-                self._substep(applied, t0 + j * h, h)
+            self._substeps(applied, t0, dt / self.substeps)
         self.t_ns += dt_ns
         self.u_applied = applied
 
@@ -108,6 +109,11 @@ class Plant:
         return x + 0.5 * a * dt * dt, a * dt
 
     # -- general case: midpoint substeps with located zero crossings ----------------------
+
+    def _substeps(self, tau: Sequence[float], t0: float, h: float) -> None:
+        """Take the step's ``substeps`` substeps of ``h`` seconds from ``t0``."""
+        for j in range(self.substeps):
+            self._substep(tau, t0 + j * h, h)
 
     def _accelerations(self, th: Sequence[float], w: Sequence[float], tau: Sequence[float],
                        modes: Sequence[float], levels: Sequence[float]) -> list[float]:
