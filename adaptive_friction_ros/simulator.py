@@ -20,6 +20,7 @@ from adaptive_friction_ros.core.references import make_reference, Reference
 from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
+from adaptive_friction_ros.fastloop.arm_laws import arm_controller, arm_estimator
 from adaptive_friction_ros.fastloop.scalar_loop import scalar_loop
 from sim_plant.command_order import CommandOrder, GraphOrderPlant
 from sim_plant.models import make_plant, Plant
@@ -64,15 +65,24 @@ class ClosedLoop:
         if fused is not None:
             return fused.trace(steps, progress=progress, meta=meta, scenario=name,
                                joints=joints, dt=dt)
-        rows = self._run_general(steps, progress)
+        rows = self._run_general(steps, progress, fast)
         return Trace.from_rows(scenario=name, dt=dt, joints=joints, rows=rows, meta=meta)
 
-    def _run_general(self, steps: int, progress: Progress | None) -> dict[str, list]:
-        """Step the four objects ``steps`` times; return the per-step rows."""
+    def _run_general(self, steps: int, progress: Progress | None,
+                     fast: bool) -> dict[str, list]:
+        """
+        Step the four objects ``steps`` times; return the per-step rows.
+
+        With ``fast``, the arm's estimator and controller run in their two-joint float forms
+        (:mod:`~adaptive_friction_ros.fastloop.arm_laws`, the same bits) where they cover them.
+        """
         plant, reference, estimator, controller = (self.plant, self.reference,
                                                    self.estimator, self.controller)
-        update, compute, sample, step = (estimator.update, controller.compute,
-                                         reference.sample, plant.step)
+        no_store = (estimator.update, None), (controller.compute, None)
+        (update, est_store), (compute, ctrl_store) = (
+            (arm_estimator(estimator) or no_store[0], arm_controller(controller) or no_store[1])
+            if fast else no_store)
+        sample, step = reference.sample, plant.step
         dt_ns, last_ns = self.dt_ns, self._last_ns
         rows: dict[str, list] = {name: [] for name in ('t',) + FIELDS}
         at, ax, av, axd, avd, aad, akh, akc, au = (rows[n].append for n in rows)
@@ -99,6 +109,9 @@ class ClosedLoop:
             self._last_ns = last_ns
             if progress is not None and (k % every == 0 or k == steps - 1):
                 progress(k + 1, steps)
+        for store in (est_store, ctrl_store):
+            if store is not None:
+                store()
         return rows
 
 

@@ -18,6 +18,7 @@ import math
 from typing import Callable
 
 from adaptive_friction_ros.core.dynamics import MassDynamics
+from sim_plant.friction import FrictionModel
 from sim_plant.models import _MAX_EVENTS, Plant
 
 __all__ = ['ScalarPlantError', 'scalar_level', 'scalar_mass_step', 'covers']
@@ -31,8 +32,9 @@ class ScalarPlantError(ValueError):
 
 def covers(plant: object) -> bool:
     """Return True for a bare one-joint :class:`Plant` on :class:`MassDynamics`."""
-    return (type(plant) is Plant and plant.n == 1
-            and isinstance(plant.dynamics, MassDynamics))
+    return (type(plant) is Plant and not any(m in vars(plant) for m in ('step', 'true_kc'))
+            and plant.n == 1 and isinstance(plant.dynamics, MassDynamics)
+            and type(plant.friction) is FrictionModel)
 
 
 def scalar_level(plant: Plant) -> Callable[[float, float], float]:

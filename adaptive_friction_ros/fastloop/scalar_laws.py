@@ -31,7 +31,7 @@ from adaptive_friction_ros.core.lyapunov import LyapunovEstimator
 from adaptive_friction_ros.core.references import Reference
 from adaptive_friction_ros.core.sliding_laws import GradientLaw
 
-__all__ = ['reference_step', 'controller_step', 'estimator_step']
+__all__ = ['reference_step', 'controller_step', 'estimator_step', 'plain']
 
 Store = Callable[[], None]
 
@@ -40,9 +40,19 @@ def _nothing() -> None:
     """Store nothing (a stateless step)."""
 
 
+def plain(obj: object, kinds: tuple[type, ...], *methods: str) -> bool:
+    """
+    Return True when ``obj`` is exactly one of ``kinds`` with its class's ``methods``.
+
+    A subclass, or an instance whose method was replaced (a spy in a test), is not covered:
+    the fast forms replicate the core classes' own methods only.
+    """
+    return type(obj) in kinds and not any(m in vars(obj) for m in methods)
+
+
 def reference_step(ref: Reference) -> Callable[[float], tuple[float, float, float]] | None:
     """Return the one-joint ``Reference.sample`` as ``ref(t) -> (xd, vd, ad)``."""
-    if ref.n != 1:
+    if not plain(ref, (Reference,), 'sample') or ref.n != 1:
         return None
     shape, a, p, c = ref.shape[0], ref.amplitude[0], ref.period[0], ref.offset[0]
     if shape == 'square':
@@ -62,8 +72,8 @@ def reference_step(ref: Reference) -> Callable[[float], tuple[float, float, floa
 
 def controller_step(ctrl: Controller) -> tuple[Callable[..., float], Store] | None:
     """Return ``(u(x, v, xd, vd, ad, khat), store)`` for a one-joint FL or sliding law."""
-    if ctrl.n != 1 or not ctrl._exact_sensor or type(ctrl) not in (FeedbackLinearization,
-                                                                   SlidingSurfaceLaw):
+    if not plain(ctrl, (FeedbackLinearization, SlidingSurfaceLaw), 'compute', 'feedback') \
+            or ctrl.n != 1 or not ctrl._exact_sensor:
         return None
     intent = ctrl.sign_mode == 'intent'
     compensate = ctrl.compensate
@@ -107,7 +117,8 @@ def controller_step(ctrl: Controller) -> tuple[Callable[..., float], Store] | No
 
 def estimator_step(est: Estimator) -> tuple[Callable[..., float], Store] | None:
     """Return ``(khat(t, dt, x, v, u, xd, vd, ad), store)`` for a covered one-joint law."""
-    if est.n != 1:
+    if not plain(est, (FixedEstimate, LyapunovEstimator, GradientLaw), 'update') \
+            or est.n != 1:
         return None
     kind = type(est)
     if kind is FixedEstimate:

@@ -14,6 +14,7 @@ import math
 from typing import Callable
 
 from adaptive_friction_ros.core.periodic_laws import _ON_GRID, PeriodicAdaptiveLaw
+from adaptive_friction_ros.fastloop.scalar_laws import plain
 
 __all__ = ['periodic_step']
 
@@ -21,7 +22,7 @@ __all__ = ['periodic_step']
 def periodic_step(est: PeriodicAdaptiveLaw) -> tuple[Callable[..., float],
                                                      Callable[[], None]] | None:
     """Return ``(khat(t, dt, x, v, u, xd, vd, ad), store)`` for a one-joint periodic law."""
-    if type(est) is not PeriodicAdaptiveLaw or est.n != 1 or est._restart:
+    if not plain(est, (PeriodicAdaptiveLaw,), 'update') or est.n != 1 or est._restart:
         return None
     size, width = est._grid
     mem, prev = est._mem[0], est._prev[0]
