@@ -1,17 +1,22 @@
 #!/usr/bin/env python3
 """
-Benchmark the offline closed loop in-process: the fig3a scenario, 10 s at 1 kHz.
+Benchmark the offline closed loop in-process: fig3a (10 s), fig5 (10 s) and fig6 (30 s).
 
 Prints one JSON object: ``fig3a_wall_s`` (median wall time of ``repeat`` runs of the whole
 closed loop, scenario already loaded), ``fig3a_steps``, ``fig3a_steps_per_s``, the min and
-max of the runs, and the same for the arm (``fig5``, 10 s, 10 plant substeps per step) as a
-heavier case.  Timing only; the tests never assert on these numbers.
+max of the runs, ``fig3a_us_per_step`` (from the min), and the same for the arm (``fig5``,
+10 s, 10 plant substeps per step) and the periodic law (``fig6``, 30 s, 10 substeps of
+kc(t)).  ``*_general_min_s`` is the min of the same runs on the general n-joint path
+(``ClosedLoop.run(fast=False)``), and ``float_loop_min_s`` a plain float loop of fig3a's
+physics (the single-mass closed-form step with the same laws written inline), the floor to
+compare fig3a with.  Timing only; the tests never assert on these numbers.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 import statistics
 import sys
@@ -21,32 +26,73 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
-from adaptive_friction_ros.simulator import simulate  # noqa: E402
+from adaptive_friction_ros.simulator import build_closed_loop, simulate  # noqa: E402
+
+
+def _times(run, repeat: int) -> list[float]:
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        samples.append(time.perf_counter() - start)
+    return samples
 
 
 def measure(name: str, repeat: int) -> dict:
     """Return the timing entries of ``repeat`` runs of scenario ``name``."""
     scenario = load_scenario(name)
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        trace = simulate(scenario)
-        samples.append(time.perf_counter() - start)
-    assert trace.n_steps == scenario.steps
+    samples = _times(lambda: simulate(scenario), repeat)
+    general = _times(lambda: build_closed_loop(scenario).run(scenario.steps, fast=False),
+                     max(1, repeat // 2))
     median = statistics.median(samples)
     return {f'{name}_wall_s': round(median, 4), f'{name}_wall_min_s': round(min(samples), 4),
             f'{name}_wall_max_s': round(max(samples), 4), f'{name}_steps': scenario.steps,
-            f'{name}_steps_per_s': round(scenario.steps / median)}
+            f'{name}_steps_per_s': round(scenario.steps / median),
+            f'{name}_us_per_step': round(1e6 * min(samples) / scenario.steps, 2),
+            f'{name}_general_min_s': round(min(general), 4)}
+
+
+def float_loop(steps: int) -> float:
+    """Run fig3a's physics and laws as one plain float loop; return the final position."""
+    m, kc, dt, k, mu, g1, g2 = 1.0, 50.0, 1e-3, 135.0, 1.0, 200.0, 20.0
+    x = v = khat = u_prev = 0.0
+    exp = math.exp
+    for i in range(steps):
+        t = i * dt
+        xd = 1.0 if (t / 2.0) % 1.0 < 0.5 else -1.0
+        u = -g1 * (x - xd) - g2 * v
+        s = (1.0 if v > 0.0 else -1.0) if v != 0.0 else (1.0 if u > 0.0 else -1.0)
+        u += khat * s
+        v0 = v
+        if v != 0.0:                          # the closed-form Coulomb step
+            a = (u - (kc if v > 0.0 else -kc)) / m
+            x, v = x + v * dt + 0.5 * a * dt * dt, v + a * dt
+        elif abs(u) > kc:
+            a = (u - (kc if u > 0.0 else -kc)) / m
+            x, v = x + 0.5 * a * dt * dt, a * dt
+        if v != 0.0:                          # the exponential estimator's chord update
+            s1, w0, w1 = (1.0 if v > 0.0 else -1.0), abs(v0), abs(v)
+            sigma = k * mu * exp(-mu * w0) if w0 == w1 else (
+                -k * exp(-mu * w0) * math.expm1(-mu * (w1 - w0)) / (w1 - w0))
+            khat += sigma * ((s1 * u - khat) * dt / m - s1 * (v - v0))
+            khat = min(max(khat, 0.0), 1e4)
+        u_prev = u
+    return x + u_prev
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the measurements and print the JSON object."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--repeat', type=int, default=5, help='runs per scenario (median)')
+    parser.add_argument('--repeat', type=int, default=5,
+                        help='runs per scenario (median; min reported too)')
     ns = parser.parse_args(argv)
     result = {'repeat': ns.repeat, 'python': sys.version.split()[0]}
     result.update(measure('fig3a', ns.repeat))
-    result.update(measure('fig5', max(1, ns.repeat // 2)))
+    result.update(measure('fig5', ns.repeat))
+    result.update(measure('fig6', ns.repeat))
+    floor = _times(lambda: float_loop(10000), ns.repeat)
+    result['float_loop_min_s'] = round(min(floor), 4)
+    result['fig3a_over_float_loop'] = round(result['fig3a_wall_min_s'] / min(floor), 2)
     print(json.dumps(result))
     return 0
 

@@ -14,7 +14,8 @@ estimate, the gradient law or the periodic law.  One step is the lockstep step o
     u k = ctrl(x_k, v_k, ref k, khat k);  (x, v, u_applied) = plant(x_k, v_k, u_k, t_k)
 
 with every factor computed as the objects compute it, so the trace is the general loop's to
-the bit; the rows go into preallocated ``array('d')`` columns.  At the end the state is
+the bit; the rows go into ``array('d')`` columns (one float append per field, no per-step
+lists or tuples).  At the end the state is
 written back into the objects, which continue from it.
 """
 
@@ -33,6 +34,8 @@ from sim_plant import scalar_mass
 __all__ = ['ScalarLoop', 'scalar_loop']
 
 Progress = Callable[[int, int], None]
+#: t and the Trace fields, in the order the loop unpacks their appends
+_COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
 
 
 class ScalarLoop:
@@ -49,9 +52,8 @@ class ScalarLoop:
         ref, (est, est_store), (ctrl, ctrl_store), step, level = self.parts
         dt_ns, last_ns, t_ns = loop.dt_ns, loop._last_ns, plant.t_ns
         x, v, ua = plant.x[0], plant.v[0], plant.u_applied[0]
-        cols = {name: array('d') for name in ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc',
-                                               'u')}
-        at, ax, av, axd, avd, aad, akh, akc, au = (cols[n].append for n in cols)
+        cols = {name: array('d') for name in _COLUMNS}
+        at, ax, av, axd, avd, aad, akh, akc, au = (cols[n].append for n in _COLUMNS)
         every = max(1, steps // 20)
         report = progress is not None
         for k in range(steps):

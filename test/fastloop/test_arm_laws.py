@@ -1,7 +1,9 @@
 """
-The arm's float forms equal the general n-joint code to the bit: the coupled Lyapunov
-update and computed torque (adaptive_friction_ros/fastloop/arm_laws.py) and the two-link
-substeps (sim_plant/arm_substep.py).
+The arm's float forms equal the general n-joint code to the bit.
+
+Covered: the coupled Lyapunov update and computed torque
+(adaptive_friction_ros/fastloop/arm_laws.py) and the two-link substeps
+(sim_plant/arm_substep.py).
 
 The reference is the general path: ``ClosedLoop.run(fast=False)`` (the core objects' own
 update and compute) on a plant whose substeps are the general event loop (the instance's

@@ -1,6 +1,8 @@
 """
-The fused one-joint loop equals the general n-joint loop to the bit, and is chosen only where
-it covers the objects (adaptive_friction_ros/fastloop/, sim_plant/scalar_mass.py).
+The fused one-joint loop equals the general n-joint loop to the bit.
+
+It is chosen only where it covers the objects (adaptive_friction_ros/fastloop/,
+sim_plant/scalar_mass.py).
 
 The reference is the general loop, ``ClosedLoop.run(fast=False)``: the core objects' own
 methods, step by step (itself checked against independent implementations in
