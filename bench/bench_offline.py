@@ -6,7 +6,9 @@ Prints one JSON object: ``fig3a_wall_s`` (median wall time of ``repeat`` runs of
 closed loop, scenario already loaded), ``fig3a_steps``, ``fig3a_steps_per_s``, the min and
 max of the runs, ``fig3a_us_per_step`` (from the min), and the same for the arm (``fig5``,
 10 s, 10 plant substeps per step) and the periodic law (``fig6``, 30 s, 10 substeps of
-kc(t)).  ``*_general_min_s`` is the min of the same runs on the general n-joint path
+kc(t)).  ``*_cpu_min_s`` is the least process CPU time of the runs (less
+sensitive than the wall time to other processes on a shared machine), ``*_general_min_s``
+the min of the same runs on the general n-joint path
 (``ClosedLoop.run(fast=False)``), and ``float_loop_min_s`` a plain float loop of fig3a's
 physics (the single-mass closed-form step with the same laws written inline), the floor to
 compare fig3a with.  Timing only; the tests never assert on these numbers.
@@ -29,19 +31,23 @@ from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
 from adaptive_friction_ros.simulator import build_closed_loop, simulate  # noqa: E402
 
 
-def _times(run, repeat: int) -> list[float]:
+def _times(run, repeat: int, cpu: list[float] | None = None) -> list[float]:
+    """Return the wall times of ``repeat`` runs (s); their CPU times go to ``cpu``."""
     samples = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         run()
         samples.append(time.perf_counter() - start)
+        if cpu is not None:
+            cpu.append(time.process_time() - start_cpu)
     return samples
 
 
 def measure(name: str, repeat: int) -> dict:
     """Return the timing entries of ``repeat`` runs of scenario ``name``."""
     scenario = load_scenario(name)
-    samples = _times(lambda: simulate(scenario), repeat)
+    cpu: list[float] = []
+    samples = _times(lambda: simulate(scenario), repeat, cpu)
     general = _times(lambda: build_closed_loop(scenario).run(scenario.steps, fast=False),
                      max(1, repeat // 2))
     median = statistics.median(samples)
@@ -49,6 +55,7 @@ def measure(name: str, repeat: int) -> dict:
             f'{name}_wall_max_s': round(max(samples), 4), f'{name}_steps': scenario.steps,
             f'{name}_steps_per_s': round(scenario.steps / median),
             f'{name}_us_per_step': round(1e6 * min(samples) / scenario.steps, 2),
+            f'{name}_cpu_min_s': round(min(cpu), 4),
             f'{name}_general_min_s': round(min(general), 4)}
 
 
@@ -90,8 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     result.update(measure('fig3a', ns.repeat))
     result.update(measure('fig5', ns.repeat))
     result.update(measure('fig6', ns.repeat))
-    floor = _times(lambda: float_loop(10000), ns.repeat)
+    cpu: list[float] = []
+    floor = _times(lambda: float_loop(10000), ns.repeat, cpu)
     result['float_loop_min_s'] = round(min(floor), 4)
+    result['float_loop_cpu_min_s'] = round(min(cpu), 4)
     result['fig3a_over_float_loop'] = round(result['fig3a_wall_min_s'] / min(floor), 2)
     print(json.dumps(result))
     return 0

@@ -194,11 +194,37 @@ def _time_periodic(fr: object, m: float, lim: float, h: float, substeps: int,
     switch, omega, sin = fr.time_switch, fr.time_omega, math.sin
     half_h = 0.5 * h
     offsets = [j * h for j in range(substeps)]
+    first, last = offsets[0], offsets[-1]
+
+    def one_amplitude(x: float, v: float, u: float, t0: float,
+                      amp: float) -> tuple[float, float, float]:
+        """The step when every midpoint time is on one side of the switch (amplitude amp)."""
+        th, w = x, v
+        for jh in offsets:
+            if w > 0.0:
+                tm = t0 + jh + half_h
+                a = (u - (kc + amp * sin(omega * tm))) / m
+                w1 = w + h * a
+                if not w1 < 0.0:
+                    th, w = th + h * (w + half_h * a), w1
+                    continue
+            elif w < 0.0:
+                tm = t0 + jh + half_h
+                a = (u + (kc + amp * sin(omega * tm))) / m
+                w1 = w + h * a
+                if not w1 > 0.0:
+                    th, w = th + h * (w + half_h * a), w1
+                    continue
+            th, w = substep(th, w, u, t0 + jh)
+        return th, w, u
 
     def step(x: float, v: float, u: float, t_ns: int) -> tuple[float, float, float]:
         if lim > 0.0 and abs(u) > lim:
             u = lim if u > 0.0 else -lim
         t0 = t_ns / 1_000_000_000
+        if t0 + last + half_h <= switch or t0 + first + half_h > switch:
+            return one_amplitude(x, v, u, t0, a_early if t0 + first + half_h <= switch
+                                 else a_late)
         th, w = x, v
         for jh in offsets:
             if w > 0.0:

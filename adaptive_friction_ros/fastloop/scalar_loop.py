@@ -34,8 +34,8 @@ from sim_plant import scalar_mass
 __all__ = ['ScalarLoop', 'scalar_loop']
 
 Progress = Callable[[int, int], None]
-#: t and the Trace fields, in the order the loop unpacks their appends
-_COLUMNS = ('t', 'x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
+#: the Trace fields, in the order the loop unpacks their appends (t is computed after)
+_COLUMNS = ('x', 'v', 'xd', 'vd', 'ad', 'khat', 'kc', 'u')
 
 
 class ScalarLoop:
@@ -52,18 +52,22 @@ class ScalarLoop:
         ref, (est, est_store), (ctrl, ctrl_store), step, level = self.parts
         dt_ns, last_ns, t_ns = loop.dt_ns, loop._last_ns, plant.t_ns
         x, v, ua = plant.x[0], plant.v[0], plant.u_applied[0]
+        t_first = t_ns
         cols = {name: array('d') for name in _COLUMNS}
-        at, ax, av, axd, avd, aad, akh, akc, au = (cols[n].append for n in _COLUMNS)
+        ax, av, axd, avd, aad, akh, akc, au = (cols[n].append for n in _COLUMNS)
         every = max(1, steps // 20)
         report = progress is not None
+        # dt = seconds(t_k - t_{k-1}): as ClosedLoop.run takes it at the first step, then
+        # seconds(dt_ns) (integer ns: every later difference is dt_ns exactly)
+        dt = 0.0 if last_ns is None else (t_ns - last_ns) / 1_000_000_000
+        dt_s = dt_ns / 1_000_000_000
         for k in range(steps):
             t = t_ns / 1_000_000_000
-            dt = 0.0 if last_ns is None else (t_ns - last_ns) / 1_000_000_000
             last_ns = t_ns
             xd, vd, ad = ref(t)
             khat = est(t, dt, x, v, ua, xd, vd, ad)
+            dt = dt_s
             u = ctrl(x, v, xd, vd, ad, khat)
-            at(t)
             ax(x)
             av(v)
             axd(xd)
@@ -83,7 +87,10 @@ class ScalarLoop:
             plant.saturated = lim > 0.0 and abs(u_last) > lim
         est_store()
         ctrl_store()
-        return {name: np.frombuffer(col, dtype=float) for name, col in cols.items()}
+        out = {name: np.frombuffer(col, dtype=float) for name, col in cols.items()}
+        # t_k = seconds(t_0 + k dt_ns): integer ns below 2**53 divide to the same double
+        out['t'] = (t_first + np.arange(steps, dtype=np.int64) * dt_ns) / 1_000_000_000
+        return out
 
     def trace(self, steps: int, *, progress: Progress | None = None,
               meta: dict[str, Any], scenario: str, joints: list[str], dt: float) -> Trace:
