@@ -11,12 +11,14 @@ sensitive than the wall time to other processes on a shared machine), ``*_genera
 the min of the same runs on the general n-joint path
 (``ClosedLoop.run(fast=False)``), and ``float_loop_min_s`` a plain float loop of fig3a's
 physics (the single-mass closed-form step with the same laws written inline), the floor to
-compare fig3a with.  Timing only; the tests never assert on these numbers.
+compare fig3a with (``float_loop_recorded_min_s``: the same loop keeping the trace's
+columns).  Timing only; the tests never assert on these numbers.
 """
 
 from __future__ import annotations
 
 import argparse
+from array import array
 import json
 import math
 from pathlib import Path
@@ -59,17 +61,33 @@ def measure(name: str, repeat: int) -> dict:
             f'{name}_general_min_s': round(min(general), 4)}
 
 
-def float_loop(steps: int) -> float:
-    """Run fig3a's physics and laws as one plain float loop; return the final position."""
+def float_loop(steps: int, *, record: bool = False) -> float:
+    """
+    Run fig3a's physics and laws as one plain float loop; return the final position.
+
+    With ``record`` the loop also keeps the eight per-step columns a trace holds, as the
+    closed loop does (``array('d')`` appends).
+    """
     m, kc, dt, k, mu, g1, g2 = 1.0, 50.0, 1e-3, 135.0, 1.0, 200.0, 20.0
     x = v = khat = u_prev = 0.0
     exp = math.exp
+    rows = [array('d') for _ in range(8)]
+    px, pv, pxd, pvd, pad, pk, pkc, pu = (r.append for r in rows)
     for i in range(steps):
         t = i * dt
         xd = 1.0 if (t / 2.0) % 1.0 < 0.5 else -1.0
         u = -g1 * (x - xd) - g2 * v
         s = (1.0 if v > 0.0 else -1.0) if v != 0.0 else (1.0 if u > 0.0 else -1.0)
         u += khat * s
+        if record:
+            px(x)
+            pv(v)
+            pxd(xd)
+            pvd(0.0)
+            pad(0.0)
+            pk(khat)
+            pkc(kc)
+            pu(u)
         v0 = v
         if v != 0.0:                          # the closed-form Coulomb step
             a = (u - (kc if v > 0.0 else -kc)) / m
@@ -101,7 +119,11 @@ def main(argv: list[str] | None = None) -> int:
     floor = _times(lambda: float_loop(10000), ns.repeat, cpu)
     result['float_loop_min_s'] = round(min(floor), 4)
     result['float_loop_cpu_min_s'] = round(min(cpu), 4)
+    recorded = _times(lambda: float_loop(10000, record=True), ns.repeat)
+    result['float_loop_recorded_min_s'] = round(min(recorded), 4)
     result['fig3a_over_float_loop'] = round(result['fig3a_wall_min_s'] / min(floor), 2)
+    result['fig3a_over_float_loop_recorded'] = round(result['fig3a_wall_min_s'] / min(recorded),
+                                                     2)
     print(json.dumps(result))
     return 0
 

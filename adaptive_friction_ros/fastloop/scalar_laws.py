@@ -79,20 +79,18 @@ def controller_step(ctrl: Controller) -> tuple[Callable[..., float], Store] | No
     compensate = ctrl.compensate
     lim = ctrl.effort_limit[0]
     last = [ctrl.direction[0], ctrl.saturated]
-    if type(ctrl) is FeedbackLinearization:
+    fl = type(ctrl) is FeedbackLinearization
+    if fl:
         ng1, g2 = -ctrl.g1[0], ctrl.g2[0]
-
-        def push_of(x: float, v: float, xd: float, vd: float, ad: float) -> float:
-            return ng1 * (x - xd) - g2 * v
     else:
         nalpha, lam, mass = -ctrl.alpha, ctrl.lam, ctrl.mass
 
-        def push_of(x: float, v: float, xd: float, vd: float, ad: float) -> float:
-            ev = v - vd
-            return mass * (nalpha * (ev + lam * (x - xd)) - lam * ev + ad)
-
     def compute(x: float, v: float, xd: float, vd: float, ad: float, khat: float) -> float:
-        u = push_of(x, v, xd, vd, ad)
+        if fl:       # the feedback push (the intent at rest)
+            u = ng1 * (x - xd) - g2 * v
+        else:
+            ev = v - vd
+            u = mass * (nalpha * (ev + lam * (x - xd)) - lam * ev + ad)
         if v != 0.0:
             s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         elif intent:
