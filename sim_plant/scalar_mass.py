@@ -198,7 +198,7 @@ def _time_periodic(fr: object, m: float, lim: float, h: float, substeps: int,
 
     def one_amplitude(x: float, v: float, u: float, t0: float,
                       amp: float) -> tuple[float, float, float]:
-        """The step when every midpoint time is on one side of the switch (amplitude amp)."""
+        """Take the step when every midpoint time is on one side of the switch (amp)."""
         th, w = x, v
         for jh in offsets:
             if w > 0.0:
