@@ -165,3 +165,15 @@ def test_what_is_not_covered_runs_the_general_loop(name, overrides):
     loop = build_closed_loop(scenario)
     assert scalar_loop(loop) is None
     _assert_same(loop.run(scenario.steps), _general(scenario))
+
+
+def test_progress_and_an_empty_run_are_the_general_loops():
+    scenario = load_scenario('fig3a', duration=0.1)
+    calls = {True: [], False: []}
+    for fast in (True, False):
+        build_closed_loop(scenario).run(100, progress=lambda k, n, fast=fast:
+                                        calls[fast].append((k, n)), fast=fast)
+    assert calls[True] == calls[False] and calls[True][-1] == (100, 100)
+    assert len(calls[True]) == 21           # every 5th step and the last
+    _assert_same(build_closed_loop(scenario).run(0),
+                 build_closed_loop(scenario).run(0, fast=False))
