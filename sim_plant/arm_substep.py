@@ -45,17 +45,16 @@ def arm_substeps(plant: Any, general: Substep) -> Substep | None:
     constant = fr.law == 'constant'
     kc0, kc1 = fr.kc
     cos, sin, exp = math.cos, math.sin, math.exp
-    count = plant.substeps
     if fr.depends_on_position:
         return None
 
     def substeps(tau: Sequence[float], t0: float, h: float) -> None:
-        """Plant.step's ``count`` substeps of h from t0 (t = t0 + j h, as it takes them)."""
+        """Plant.step's ``substeps`` substeps of h from t0 (t = t0 + j h, as it takes them)."""
         tau0, tau1 = tau[0], tau[1]
         half = 0.5 * h
         th0, th1 = plant.x
         w0, w1 = plant.v
-        for j in range(count):
+        for j in range(plant.substeps):
             t = t0 + j * h
             s0 = 1.0 if w0 > 0.0 else (-1.0 if w0 < 0.0 else 0.0)
             s1 = 1.0 if w1 > 0.0 else (-1.0 if w1 < 0.0 else 0.0)
