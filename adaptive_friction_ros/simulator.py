@@ -55,17 +55,20 @@ class ClosedLoop:
         covers runs fused in plain floats (the same trace to the bit); ``fast=False``, or any
         other loop, runs the general n-joint step below.
         """
+        fused = scalar_loop(self) if fast else None
+        if fused is not None:
+            cols = fused.run(steps, progress=progress)
+        else:
+            rows = self._run_general(steps, progress, fast)
         scn = self.scenario
         meta = {'estimator': self.estimator.label, 'controller': self.controller.label,
                 'reference': scn.params['reference'] if scn else None,
                 'source': 'offline', 'mode': 'offline'}
         joints = scn.joints if scn else [f'joint{i + 1}' for i in range(self.plant.n)]
         name, dt = (scn.name if scn else ''), seconds(self.dt_ns)
-        fused = scalar_loop(self) if fast else None
         if fused is not None:
-            return fused.trace(steps, progress=progress, meta=meta, scenario=name,
-                               joints=joints, dt=dt)
-        rows = self._run_general(steps, progress, fast)
+            return Trace(scenario=name, joints=list(joints), dt=float(dt), t=cols['t'],
+                         meta=meta, **{f: cols[f].reshape(-1, 1) for f in FIELDS})
         return Trace.from_rows(scenario=name, dt=dt, joints=joints, rows=rows, meta=meta)
 
     def _run_general(self, steps: int, progress: Progress | None,

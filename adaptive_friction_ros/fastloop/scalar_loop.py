@@ -24,7 +24,6 @@ from __future__ import annotations
 from array import array
 from typing import Any, Callable
 
-from adaptive_friction_ros.core.trace import Trace
 from adaptive_friction_ros.fastloop.scalar_laws import controller_step, estimator_step, \
     reference_step
 from adaptive_friction_ros.fastloop.scalar_periodic import periodic_step
@@ -46,7 +45,7 @@ class ScalarLoop:
         self.parts = parts
 
     def run(self, steps: int, *, progress: Progress | None = None) -> dict[str, np.ndarray]:
-        """Run ``steps`` steps; return the columns (``t`` and the Trace FIELDS) as arrays."""
+        """Run ``steps`` steps; return the columns (``t`` and the Trace FIELDS), 1-D arrays."""
         loop = self.loop
         plant = loop.plant
         ref, (est, est_store), (ctrl, ctrl_store), step, level = self.parts
@@ -91,14 +90,6 @@ class ScalarLoop:
         # t_k = seconds(t_0 + k dt_ns): integer ns below 2**53 divide to the same double
         out['t'] = (t_first + np.arange(steps, dtype=np.int64) * dt_ns) / 1_000_000_000
         return out
-
-    def trace(self, steps: int, *, progress: Progress | None = None,
-              meta: dict[str, Any], scenario: str, joints: list[str], dt: float) -> Trace:
-        """Run ``steps`` steps and return their :class:`Trace`."""
-        cols = self.run(steps, progress=progress)
-        arrays = {name: cols[name].reshape(-1, 1) for name in cols if name != 't'}
-        return Trace(scenario=scenario, joints=list(joints), dt=float(dt), t=cols['t'],
-                     meta=dict(meta), **arrays)
 
 
 def scalar_loop(loop: Any) -> ScalarLoop | None:
