@@ -36,7 +36,7 @@ from adaptive_friction_ros.core.topics import (CLOCK, EFFORT_COMMANDS, FRICTION_
 from adaptive_friction_ros.ros.diagnostics import STALE
 from adaptive_friction_ros.ros.loop_node import LoopNode
 from adaptive_friction_ros.ros.messages import ns_to_stamp, read_array
-from adaptive_friction_ros.ros.qos import clock_qos, command_qos, publisher_qos
+from adaptive_friction_ros.ros.qos import clock_qos, latest_qos, publisher_qos
 from adaptive_friction_ros.ros.runner import run_node
 from rclpy.clock import Clock as RosClock, ClockType
 from rosgraph_msgs.msg import Clock
@@ -83,7 +83,7 @@ class PlantNode(LoopNode):
         self.clock_writer = (self.create_writer(Clock, CLOCK, clock_qos(self.mode))
                              if lockstep else None)
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
-                                 command_qos(self.mode))
+                                 latest_qos(self.mode))
         self.create_service(Trigger, '~/start', self._on_start)
         self.cycle = None
         self._wait_timer = None

@@ -62,6 +62,7 @@ class ObservedRun:
         self.sent: dict[str, list[int]] = {key: [] for key in TOPICS}
         self.seq: dict[str, list[int]] = {key: [] for key in TOPICS}
         self.rejected: dict[str, int] = {}
+        self._usable: tuple[tuple[int, ...], int] | None = None
 
     def add(self, key: str, data: bytes, info: dict) -> None:
         """Keep one message of stream ``key`` with its message info."""
@@ -75,8 +76,31 @@ class ObservedRun:
         return {key: len(buf) for key, buf in self.data.items()}
 
     def complete_rows(self) -> int:
-        """Return how many trace rows have every message (lockstep progress)."""
-        return min(self.counts().values())
+        """
+        Return how many trace rows have every message (lockstep progress).
+
+        The raw counts while the run goes; once they cover the run, the counts of the
+        messages the nodes accept: a fault injector's rejected messages inflate the raw
+        counts, and a trace taken on them alone could miss its last rows' valid messages.
+        """
+        counts = self.counts()
+        if min(counts.values()) < self.scenario.steps:
+            return min(counts.values())
+        key = tuple(counts.values())
+        if self._usable is None or self._usable[0] != key:   # parsed once per new message
+            self._usable = (key, self._usable_rows())
+        return self._usable[1]
+
+    def _usable_rows(self) -> int:
+        order = JointOrder(self.scenario.joints)
+        rows = [len(self._states(order)[0]),
+                len(self._newer(self._valid('ref', lambda m: (stamp_to_ns(m.header.stamp),
+                                                              order.trajectory_point(m))),
+                                'ref')[0])]
+        rows += [len(self._valid(key, lambda m: read_array(m, self.n))[0])
+                 for key in ('khat', 'truth', 'cmd')]
+        self.rejected = {}
+        return min(rows)
 
     def progress_text(self) -> str:
         """Return the message counts per topic, one line."""

@@ -1,7 +1,7 @@
 """
 The ``controller`` node: every control law of the core, publishing effort commands.
 
-Subscribes ``joint_states``, ``reference`` and ``friction_estimate`` (KEEP_LAST 1: the
+Subscribes ``joint_states``, ``reference`` and ``friction_estimate`` (realtime: KEEP_LAST 1, the
 latest wins); publishes ``effort_commands`` (std_msgs/Float64MultiArray efforts in ``joints``
 order: the convention of ros2_control's forward_command_controller, so it can be remapped
 onto real hardware).  Every command is finite and within ``effort_limit``.
@@ -43,7 +43,7 @@ from adaptive_friction_ros.ros.diagnostics import STALE
 from adaptive_friction_ros.ros.histogram import WindowedHistogram
 from adaptive_friction_ros.ros.loop_node import LoopNode
 from adaptive_friction_ros.ros.messages import JointOrder, read_array, stamp_to_ns
-from adaptive_friction_ros.ros.qos import publisher_qos, stream_qos
+from adaptive_friction_ros.ros.qos import latest_qos, publisher_qos
 from adaptive_friction_ros.ros.runner import run_node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -84,8 +84,8 @@ class ControllerNode(LoopNode):
         super().__init__('controller')
         values = self.parameters.values
         self.joints = JointOrder(values['joints'])
-        # every message is checked; realtime acts on the newest good one, lockstep on each
-        qos = stream_qos(self.mode)
+        # realtime acts on the newest input (latest wins, KEEP_LAST 1), lockstep on each
+        qos = latest_qos(self.mode)
         self.writer = self.create_array_writer(EFFORT_COMMANDS, publisher_qos(self.mode),
                                                len(values['joints']))
         self._zero = [0.0] * len(values['joints'])

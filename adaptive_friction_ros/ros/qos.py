@@ -4,11 +4,11 @@ QoS profiles of the interface contract (docs/CONTRACTS.md, "QoS").
 Publishers are RELIABLE, KEEP_LAST with a deep history, so a slow reader (the estimator,
 the recorder, the launcher's monitor) loses nothing.  Every node reads every message
 (KEEP_LAST 1000): the estimator integrates each state, a lockstep node needs each step's
-input, and the controller, which acts on its newest good input, still checks (and counts)
-each message, so a burst of bad ones cannot push a good one out unseen.  The one exception
-is the realtime plant's effort_commands (:func:`command_qos`): an actuator applies the newest
-command only, and a queue behind it would hold a dead controller's commands, each "fresh" on
-arrival to the plant's watchdog.  In lockstep every
+input.  The exceptions are the readers that act on their newest input in realtime, the
+controller's inputs and the plant's effort_commands (:func:`latest_qos`, KEEP_LAST 1, as
+the design asks): a queue behind them would hand a controller that has fallen behind old
+states to command from (a delay that can destabilise the loop), and a plant a dead
+controller's commands, each "fresh" on arrival to its watchdog.  In lockstep every
 profile but the recorder's is TRANSIENT_LOCAL: a reader matched a little late still gets the
 message of the step the pipeline is waiting for (nothing older is ever waiting, so nothing
 stale is replayed).
@@ -18,15 +18,15 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['publisher_qos', 'stream_qos', 'command_qos', 'recorder_qos', 'clock_qos',
-           'PUBLISHER_DEPTH', 'STREAM_DEPTH', 'COMMAND_DEPTH', 'RECORDER_DEPTH']
+__all__ = ['publisher_qos', 'stream_qos', 'latest_qos', 'recorder_qos', 'clock_qos',
+           'PUBLISHER_DEPTH', 'STREAM_DEPTH', 'LATEST_DEPTH', 'RECORDER_DEPTH']
 
 #: Writer history: deep enough that a slow sink (monitor, recorder) loses nothing.
 PUBLISHER_DEPTH = 1000
 #: Reader history of every node and sink (every message is processed).
 STREAM_DEPTH = 1000
-#: Reader history of the realtime plant's effort_commands: latest wins, as an actuator.
-COMMAND_DEPTH = 1
+#: Reader history of the realtime controller's inputs and plant's commands: latest wins.
+LATEST_DEPTH = 1
 #: Reader history of the recorder.
 RECORDER_DEPTH = 10000
 
@@ -50,16 +50,17 @@ def stream_qos(mode: str = 'realtime') -> QoSProfile:
     return _reliable(STREAM_DEPTH, mode)
 
 
-def command_qos(mode: str = 'realtime') -> QoSProfile:
+def latest_qos(mode: str = 'realtime') -> QoSProfile:
     """
-    Return the QoS of the plant's effort_commands subscription.
+    Return the QoS of a reader that acts on its newest input: the controller, the plant.
 
-    Realtime: RELIABLE, KEEP_LAST 1 (latest wins).  A plant that has fallen behind its input
-    takes at most one command the controller sent before it died, so its watchdog
+    Realtime: RELIABLE, KEEP_LAST 1 (latest wins).  A controller that has fallen behind
+    commands from the newest state, not from a queue of old ones; a plant that has fallen
+    behind takes at most one command the controller sent before it died, so its watchdog
     (``command_timeout``) zeroes the effort one timeout after that, not after a queue of up
-    to STREAM_DEPTH periods.  Lockstep: every command is a step (:func:`stream_qos`).
+    to STREAM_DEPTH periods.  Lockstep: every message is a step (:func:`stream_qos`).
     """
-    return stream_qos(mode) if mode == 'lockstep' else _reliable(COMMAND_DEPTH, mode)
+    return stream_qos(mode) if mode == 'lockstep' else _reliable(LATEST_DEPTH, mode)
 
 
 def recorder_qos() -> QoSProfile:

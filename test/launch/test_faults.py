@@ -66,7 +66,7 @@ def _check_counts(out_dir, sent, *, latest_wins: tuple[str, ...] = ()) -> None:
     """
     Each node counts, by kind and topic, every bad message it received.
 
-    A reader in ``latest_wins`` (the realtime plant's KEEP_LAST 1 effort_commands) is only
+    A reader in ``latest_wins`` (realtime: the controller's and the plant's KEEP_LAST 1) is only
     handed the newest message: a bad one replaced by the next before it was taken never
     reached the node, so it counts at most what was sent, and some of every kind.
     """
@@ -110,7 +110,7 @@ def test_faults_never_reach_the_actuator_in_realtime(launcher, ros_context, tmp_
     assert code == 0, output
     out = tmp_path / 'faulty'
     sent, _ = _inject_during(launcher, ros_context, 'realtime', *args, '--out', out)
-    _check_counts(out, sent, latest_wins=('plant',))
+    _check_counts(out, sent, latest_wins=('plant', 'controller'))
     trace = Trace.load(out / 'trace.npz')
     assert np.all(np.isfinite(trace.u)) and float(np.max(np.abs(trace.u))) <= LIMIT
     assert np.all(np.isfinite(trace.x)) and np.all(np.isfinite(trace.khat))

@@ -16,7 +16,7 @@ STEPS = 5
 DT_NS = 1_000_000
 
 
-def _feed(monitor, *, skip_khat: int | None = None) -> None:
+def _feed(monitor, *, skip_khat: int | None = None, khat_until: int = STEPS + 1) -> None:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
@@ -40,7 +40,7 @@ def _feed(monitor, *, skip_khat: int | None = None) -> None:
             positions=[1.0], velocities=[0.0], accelerations=[0.0])])
         ref.header.stamp = stamp
         put('ref', seq, ref, t + 2)
-        if k != skip_khat:
+        if k != skip_khat and k < khat_until:
             put('khat', seq, Float64MultiArray(data=[float(k)]), t + 3)
         put('cmd', seq, Float64MultiArray(data=[-1.0 - k]), t + 4)
 
@@ -104,3 +104,32 @@ def test_realtime_rows_before_the_first_estimate_are_dropped(make_monitor):
     assert list(trace.khat[:, 0]) == [1.0, 2.0, 3.0, 4.0]
     assert list(trace.x[:, 0]) == [0.1 * k for k in range(1, STEPS)]
     assert trace.meta['incomplete_rows_dropped'] == 1
+
+
+@pytest.mark.ros
+def test_lockstep_progress_counts_only_the_messages_the_nodes_accept(make_monitor):
+    """
+    A rejected message (a fault injector's NaN estimate) fills the raw count, not a row.
+
+    With the fifth estimate not yet in, the raw counts covered the run (STEPS + 1 estimates,
+    one of them NaN) and the launcher took the trace a message early: "step ... is
+    incomplete".  Progress now counts what the nodes would take.
+    """
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64MultiArray
+    monitor = make_monitor('lockstep')
+    _feed(monitor, khat_until=STEPS - 1)       # estimates of steps 0-3 of 0-4 arrived
+    observed = monitor.observed
+    assert observed.complete_rows() == STEPS - 1            # the raw count of khat
+    bad = serialize_message(Float64MultiArray(data=[float('nan')]))
+    observed.add('khat', bad, {'publication_sequence_number': 99, 'received_timestamp': 1,
+                               'source_timestamp': 1})
+    observed.add('khat', bad, {'publication_sequence_number': 100, 'received_timestamp': 2,
+                               'source_timestamp': 2})
+    assert min(observed.counts().values()) >= STEPS           # raw: the run looks complete
+    assert observed.complete_rows() == STEPS - 1            # usable: one estimate short
+    good = serialize_message(Float64MultiArray(data=[4.0]))
+    observed.add('khat', good, {'publication_sequence_number': STEPS, 'received_timestamp': 3,
+                                'source_timestamp': 3})
+    assert observed.complete_rows() == STEPS
+    assert observed.trace().n_steps == STEPS
