@@ -135,7 +135,8 @@ class LyapunovBatch:
         change = np.where(moving, s * dv, 0.0)
         with np.errstate(all='ignore'):
             cap = inertia / h
-        sigma = self._sigma(np.abs(w0), np.abs(w1), cap)
+        with np.errstate(all='ignore'):     # the chords' branches not taken
+            sigma = self._sigma(np.abs(w0), np.abs(w1), cap)
         active = (dt[1:] > 0.0) & ~hold.all(axis=1)
         if restart is not None:
             active &= ~np.asarray(restart, dtype=bool)[1:]

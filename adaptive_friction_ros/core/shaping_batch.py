@@ -79,12 +79,12 @@ def chord(shape: str, k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
     """
     Return the chord slope of ``shape`` between speeds ``s0`` and ``s1`` (>= 0).
 
-    Units: those of g per m/s.  The branches not taken divide by zero: numpy's warnings
-    are silenced here.
+    Units: those of g per m/s.  Call it under ``np.errstate(all='ignore')``: the branches
+    not taken divide by zero (the callers step thousands of times under one errstate; one
+    here per call cost the batch engine 3 %).
     """
     try:
         fn = _CHORDS[shape]
     except KeyError:
         raise ShapingError(f'unknown shape {shape!r}; known: {", ".join(SHAPES)}') from None
-    with np.errstate(all='ignore'):
-        return fn(k, mu, np.asarray(s0, dtype=float), np.asarray(s1, dtype=float))
+    return fn(k, mu, np.asarray(s0, dtype=float), np.asarray(s1, dtype=float))

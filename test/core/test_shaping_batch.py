@@ -9,6 +9,8 @@ from adaptive_friction_ros.core.shaping_batch import chord
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.filterwarnings('ignore::RuntimeWarning')  # branches not taken
+
 CASES = [('power', 10.0, 2.0), ('power', 3.0, 1.0), ('power', 2.0, 0.5),
          ('exponential', 135.0, 1.0), ('exponential', 5.0, 400.0),
          ('log_sigmoid', 270.0, 1.0), ('log_sigmoid', 2.0, 300.0)]
