@@ -31,7 +31,7 @@ from adaptive_friction_ros.core.lyapunov import LyapunovEstimator
 from adaptive_friction_ros.core.references import Reference
 from adaptive_friction_ros.core.sliding_laws import GradientLaw
 
-__all__ = ['reference_step', 'controller_step', 'estimator_step', 'plain']
+__all__ = ['reference_step', 'controller_step', 'estimator_step', 'plain', 'section4_terms']
 
 Store = Callable[[], None]
 
@@ -177,15 +177,19 @@ def _lyapunov(est: LyapunovEstimator) -> tuple[Callable[..., float], Store]:
     return update, store
 
 
-def _gradient(est: GradientLaw) -> tuple[Callable[..., float], Store]:
-    """GradientLaw.update for one joint: s and E as the controller's, anti-windup."""
-    hi, gamma, lim = est.khat_max[0], est.gamma, est.effort_limit[0]
-    lam, nalpha, mass, intent = est.lam, -est.alpha, est.mass, est._intent
-    # state: khat, s, held, push of the last update
-    st = [est.khat[0], est.direction[0], est.held[0], getattr(est, '_push', [0.0])[0]]
+def section4_terms(est: Estimator) -> Callable[..., tuple[bool, float, float, float]]:
+    """
+    Return ``terms(x, v, u, xd, vd, ad) -> (held, E, push, s)`` of a section-4 law, one joint.
 
-    def update(t: float, dt: float, x: float, v: float, u: float, xd: float, vd: float,
-               ad: float) -> float:
+    The sliding surface E = e' + lambda e (0 while the actuator saturates: anti-windup),
+    the controller's push m (-alpha E - lambda e' + xd'') and the direction s (sgn v; at
+    rest the intent sign of the push), in the core laws' operations and order.
+    """
+    lim, lam, nalpha = est.effort_limit[0], est.lam, -est.alpha
+    mass, intent = est.mass, est._intent
+
+    def terms(x: float, v: float, u: float, xd: float, vd: float,
+              ad: float) -> tuple[bool, float, float, float]:
         held = lim > 0.0 and abs(u) >= lim
         ev = v - vd
         error = 0.0 if held else ev + lam * (x - xd)
@@ -197,6 +201,20 @@ def _gradient(est: GradientLaw) -> tuple[Callable[..., float], Store]:
             s = 1.0 if push > 0.0 else (-1.0 if push < 0.0 else 0.0)
         else:
             s = 0.0
+        return held, error, push, s
+    return terms
+
+
+def _gradient(est: GradientLaw) -> tuple[Callable[..., float], Store]:
+    """GradientLaw.update for one joint: s and E as the controller's, anti-windup."""
+    hi, gamma, lim = est.khat_max[0], est.gamma, est.effort_limit[0]
+    terms = section4_terms(est)
+    # state: khat, s, held, push of the last update
+    st = [est.khat[0], est.direction[0], est.held[0], getattr(est, '_push', [0.0])[0]]
+
+    def update(t: float, dt: float, x: float, v: float, u: float, xd: float, vd: float,
+               ad: float) -> float:
+        held, error, push, s = terms(x, v, u, xd, vd, ad)
         khat = st[0]
         if dt > 0.0:
             k = khat - gamma * s * error * dt

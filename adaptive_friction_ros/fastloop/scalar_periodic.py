@@ -14,7 +14,7 @@ import math
 from typing import Callable
 
 from adaptive_friction_ros.core.periodic_laws import _ON_GRID, PeriodicAdaptiveLaw
-from adaptive_friction_ros.fastloop.scalar_laws import plain
+from adaptive_friction_ros.fastloop.scalar_laws import plain, section4_terms
 
 __all__ = ['periodic_step']
 
@@ -27,7 +27,7 @@ def periodic_step(est: PeriodicAdaptiveLaw) -> tuple[Callable[..., float],
     size, width = est._grid
     mem, prev = est._mem[0], est._prev[0]
     gain, lim, hi = est.gain, est.effort_limit[0], est.khat_max[0]
-    lam, nalpha, mass, intent = est.lam, -est.alpha, est.mass, est._intent
+    terms = section4_terms(est)
     filtered = est.filtered and size > 2
     projected = est.projected
     floor = math.floor
@@ -58,17 +58,7 @@ def periodic_step(est: PeriodicAdaptiveLaw) -> tuple[Callable[..., float],
 
     def update(t: float, dt: float, x: float, v: float, u: float, xd: float, vd: float,
                ad: float) -> float:
-        held = lim > 0.0 and abs(u) >= lim
-        ev = v - vd
-        error = 0.0 if held else ev + lam * (x - xd)
-        push = mass * (nalpha * (ev + lam * (x - xd)) - lam * ev + ad) \
-            if v == 0.0 or lim > 0.0 else 0.0
-        if v != 0.0:
-            s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        elif intent:
-            s = 1.0 if push > 0.0 else (-1.0 if push < 0.0 else 0.0)
-        else:
-            s = 0.0
+        held, error, push, s = terms(x, v, u, xd, vd, ad)
         se = s * error
         q = t / width
         g = round(q)
