@@ -36,6 +36,19 @@ _session_prefix: Path | None = None
 
 # --------------------------------------------------------------------------- offline runs
 @functools.lru_cache(maxsize=None)
+def source_tree_env() -> dict[str, str]:
+    """
+    Return ``os.environ`` with the source tree first on PYTHONPATH and matplotlib headless.
+
+    For the command-line tools run as ``python -m adaptive_friction_ros.cli.<tool>``.
+    """
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join([str(REPO_ROOT)] + [p for p in env.get(
+        'PYTHONPATH', '').split(os.pathsep) if p])
+    env['MPLBACKEND'] = 'Agg'
+    return env
+
+
 def offline_run(name: str, dt: float | None = None, overrides: tuple[str, ...] = ()):
     """Return ``reproduction.run_scenario(...)``, simulated once per test session."""
     from adaptive_friction_ros.reproduction import run_scenario

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from pathlib import Path
 import subprocess
 import sys
 
 from adaptive_friction_ros.bag import BagWriter
+from afr_testing import source_tree_env
 import numpy as np
 import pytest
 
@@ -18,8 +18,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 def run_analyze(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     """Run ``python -m adaptive_friction_ros.cli.analyze ARGS`` from the source tree."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO)] + [p for p in [os.environ.get('PYTHONPATH')] if p]), MPLBACKEND='Agg')
+    env = source_tree_env()
     return subprocess.run([sys.executable, '-m', 'adaptive_friction_ros.cli.analyze',
                            *map(str, args)], capture_output=True, text=True, env=env,
                           timeout=timeout, cwd=REPO)

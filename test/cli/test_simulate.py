@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 import subprocess
 import sys
 
-from afr_testing import executable, REPO_ROOT, ros_env
+from afr_testing import executable, REPO_ROOT, ros_env, source_tree_env
 import numpy as np
 import pytest
 import yaml
@@ -24,18 +23,10 @@ DESIGN_NAMES = ['fig2_nocomp', 'fig2_nofriction', 'fig3a', 'fig3c', 'fig3e', 'fi
                 'fig5_encoder']
 
 
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join([str(REPO_ROOT)] + [p for p in env.get(
-        'PYTHONPATH', '').split(os.pathsep) if p])
-    env['MPLBACKEND'] = 'Agg'
-    return env
-
-
 def simulate(*args: str, cwd: Path, exe: list[str] | None = None):
     """Run ``simulate`` (``python -m`` unless ``exe``) and return the completed process."""
     cmd = (exe or [sys.executable, '-m', 'adaptive_friction_ros.cli.simulate']) + list(args)
-    return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True,
+    return subprocess.run(cmd, cwd=cwd, env=source_tree_env(), capture_output=True, text=True,
                           timeout=300)
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 from pathlib import Path
 import subprocess
 import sys
@@ -18,22 +17,14 @@ import sys
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.simulator import simulate
-from afr_testing import REPO_ROOT
+from afr_testing import source_tree_env
 import pytest
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join([str(REPO_ROOT)] + [p for p in env.get(
-        'PYTHONPATH', '').split(os.pathsep) if p])
-    env['MPLBACKEND'] = 'Agg'
-    return env
 
 
 def sweep(*args: str, cwd: Path):
     """Run ``sweep`` with ``python -m`` and return the completed process."""
     cmd = [sys.executable, '-m', 'adaptive_friction_ros.cli.sweep'] + list(args)
-    return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True,
+    return subprocess.run(cmd, cwd=cwd, env=source_tree_env(), capture_output=True, text=True,
                           timeout=600)
 
 
