@@ -82,8 +82,8 @@ class PlantNode(LoopNode):
         self.truth_writer = self.create_array_writer(FRICTION_TRUTH, pub_qos, self.n)
         self.clock_writer = (self.create_writer(Clock, CLOCK, clock_qos(self.mode))
                              if lockstep else None)
-        self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
-                                 latest_qos(self.mode))
+        self.create_reader(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
+                           latest_qos(self.mode))
         self.create_service(Trigger, '~/start', self._on_start)
         self.cycle = None
         self._wait_timer = None

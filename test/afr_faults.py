@@ -6,8 +6,9 @@ A fault injector: a separate node that publishes malformed messages on a live gr
 it: one message of every kind (:data:`KINDS`) per round, on the topics that kind applies to
 in turn, so that N rounds give N messages of each kind and every (topic, kind) pair about
 equally often.  Each message fails for exactly one reason (a NaN message carries a fresh
-stamp and the right names; an old-stamp one is well formed), so the node-side counts per
-topic and reason can be checked exactly against :attr:`FaultInjector.sent`.
+stamp and the right names; an old-stamp one is well formed; a malformed one is published
+raw, bytes cut short), so the node-side counts per topic and reason can be checked exactly
+against :attr:`FaultInjector.sent`.
 """
 
 from __future__ import annotations
@@ -23,7 +24,10 @@ KINDS = {
     'old_stamp': ('joint_states', 'reference'),
     'layout': ('friction_estimate', 'effort_commands'),
     'empty': ('reference',),
+    'malformed': ('joint_states', 'reference', 'friction_estimate', 'effort_commands'),
 }
+#: a payload cut short inside its first field (published raw, as bytes)
+MALFORMED = b'\x00\x01\x00\x00' + b'\xff' * 7
 #: an old stamp is this much older than the newest state the injector saw: older than any
 #: stamp the nodes accepted, even after a stall of the reference node on a loaded machine
 OLD_NS = 500_000_000
@@ -142,7 +146,7 @@ class FaultInjector:
             topic = topics[self.rounds % len(topics)]
             make = {'joint_states': self._state, 'reference': self._reference}.get(
                 topic, self._array)
-            self.pubs[topic].publish(make(kind))
+            self.pubs[topic].publish(MALFORMED if kind == 'malformed' else make(kind))
             self.sent[(topic, kind)] += 1
         self.rounds += 1
 

@@ -8,11 +8,11 @@ straight from their CDR bytes (:func:`f64_array_data`, about 10x quicker).
 
 from __future__ import annotations
 
-import struct
 from typing import Any, Callable, Sequence
 
 from adaptive_friction_ros.bag.errors import BagError, one_line
 from adaptive_friction_ros.bag.types import normalize_type, typestore
+from adaptive_friction_ros.core.cdr import CdrError, read_float64_multi_array
 import numpy as np
 
 __all__ = ['Decoder', 'f64_array_data', 'stamp_ns', 'fill_by_name']
@@ -25,27 +25,14 @@ def stamp_ns(header: Any) -> int:
 
 def f64_array_data(data: bytes) -> np.ndarray | None:
     """
-    Return the ``data`` of a little-endian CDR std_msgs/Float64MultiArray, or None.
+    Return the ``data`` of a CDR std_msgs/Float64MultiArray, or None.
 
-    Anything unexpected returns None and the caller falls back to the generic decoder.
+    Anything :func:`~adaptive_friction_ros.core.cdr.read_float64_multi_array` does not read
+    returns None, and the caller falls back to the generic decoder.
     """
-    if len(data) < 16 or data[0] != 0 or data[1] != 1:
-        return None
     try:
-        pos = 8
-        (ndim,) = struct.unpack_from('<I', data, 4)
-        for _ in range(ndim):
-            (length,) = struct.unpack_from('<I', data, pos)
-            pos = 4 + ((pos + 4 + length - 4 + 3) & ~3) + 8    # label, size, stride
-        (count,) = struct.unpack_from('<I', data, pos + 4)     # after data_offset
-        pos += 8
-        if count:
-            pos = 4 + ((pos - 4 + 7) & ~7)
-        end = pos + 8 * count
-        if end > len(data) or len(data) - end > 7:
-            return None
-        return np.frombuffer(data, '<f8', count, pos)
-    except struct.error:
+        return np.array(read_float64_multi_array(data).data, dtype=np.float64)
+    except CdrError:
         return None
 
 

@@ -31,9 +31,8 @@ from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.core.timebase import seconds
 from adaptive_friction_ros.core.trace import FIELDS, Trace
 from adaptive_friction_ros.ros.messages import InputRejected, JointOrder, read_array, \
-    stamp_to_ns
+    read_serialized, stamp_to_ns
 import numpy as np
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
@@ -119,7 +118,7 @@ class ObservedRun:
         values, keep = [], []
         for i in order:
             try:
-                values.append(parse(deserialize_message(self.data[key][i], cls)))
+                values.append(parse(read_serialized(self.data[key][i], cls)))
             except InputRejected:
                 self.rejected[key] = self.rejected.get(key, 0) + 1
                 continue
@@ -153,7 +152,7 @@ class ObservedRun:
         cls = TOPICS[key][1]
         for data in reversed(self.data[key]):
             try:
-                return read_array(deserialize_message(data, cls), self.n)
+                return read_array(read_serialized(data, cls), self.n)
             except InputRejected:
                 continue
         return None
@@ -163,7 +162,7 @@ class ObservedRun:
         order = JointOrder(self.scenario.joints)
         for data in reversed(self.data['state']):
             try:
-                msg = deserialize_message(data, JointState)
+                msg = read_serialized(data, JointState)
                 x, v, _ = order.joint_state(msg)
             except InputRejected:
                 continue

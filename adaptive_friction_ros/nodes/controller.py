@@ -89,9 +89,9 @@ class ControllerNode(LoopNode):
         self.writer = self.create_array_writer(EFFORT_COMMANDS, publisher_qos(self.mode),
                                                len(values['joints']))
         self._zero = [0.0] * len(values['joints'])
-        self.create_subscription(JointState, JOINT_STATES, self._on_state, qos)
-        self.create_subscription(JointTrajectory, REFERENCE, self._on_reference, qos)
-        self.create_subscription(Float64MultiArray, FRICTION_ESTIMATE, self._on_estimate, qos)
+        self.create_reader(JointState, JOINT_STATES, self._on_state, qos)
+        self.create_reader(JointTrajectory, REFERENCE, self._on_reference, qos)
+        self.create_reader(Float64MultiArray, FRICTION_ESTIMATE, self._on_estimate, qos)
         self.create_service(SetBool, '~/enable_compensation', self._on_enable)
         self.on_state_trigger = self.mode == 'realtime' and values['trigger'] == 'state'
         if self.mode == 'realtime':

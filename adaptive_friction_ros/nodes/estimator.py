@@ -65,10 +65,9 @@ class EstimatorNode(LoopNode):
         self.joints = JointOrder(self.parameters.values['joints'])
         self.writer = self.create_array_writer(FRICTION_ESTIMATE, publisher_qos(self.mode),
                                                len(self.joints.joints))
-        self.create_subscription(JointState, JOINT_STATES, self._on_state,
-                                 stream_qos(self.mode))
-        self.create_subscription(JointTrajectory, REFERENCE, self._on_reference,
-                                 stream_qos(self.mode))
+        self.create_reader(JointState, JOINT_STATES, self._on_state, stream_qos(self.mode))
+        self.create_reader(JointTrajectory, REFERENCE, self._on_reference,
+                           stream_qos(self.mode))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.get_logger().info(f'estimator {self.estimator.label} joints={self.joints.joints} '
                                f'mode={self.mode}')

@@ -47,8 +47,8 @@ class ReferenceNode(LoopNode):
             self.create_subscription(Clock, CLOCK, self._on_clock, clock_qos())
             self._state_sub = None
         else:
-            self._state_sub = self.create_subscription(
-                JointState, JOINT_STATES, self._on_start_state, stream_qos())
+            self._state_sub = self.create_reader(JointState, JOINT_STATES,
+                                                 self._on_start_state, stream_qos())
             self.create_cycle(period_ns(values['rate_hz']), self._on_timer)
 
     def build(self, values: dict):  # noqa: D102

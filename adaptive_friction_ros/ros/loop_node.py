@@ -24,7 +24,7 @@ from typing import Any, Callable
 from adaptive_friction_ros.core.paramspec import ParameterError
 from adaptive_friction_ros.ros.cycles import FixedRate
 from adaptive_friction_ros.ros.diagnostics import LoopDiagnostics, OK, WARN
-from adaptive_friction_ros.ros.messages import InputRejected
+from adaptive_friction_ros.ros.messages import InputRejected, read_serialized
 from adaptive_friction_ros.ros.parameters import NodeParameters
 from adaptive_friction_ros.ros.writers import ArrayWriter, Writer
 from rclpy.clock import Clock, ClockType
@@ -119,6 +119,23 @@ class LoopNode(Node):
         return writer
 
     # -- inputs ----------------------------------------------------------------------------
+    def create_reader(self, msg_type: Any, topic: str, callback: Callable[[Any], None],
+                      qos: Any) -> Any:
+        """
+        Subscribe ``topic`` raw and hand ``callback`` the message read from its bytes.
+
+        A deserialised rclpy message costs about 40 us a delivery (its Python objects are
+        built field by field); :func:`~.messages.read_serialized` reads the loop's input
+        types in about 5 us, as views with the message's attribute names, so the input
+        checks are the same.  A payload that does not deserialise is rejected (counted and
+        logged as ``malformed``).
+        """
+        def on_bytes(data: bytes) -> None:
+            msg = self.parse(topic, read_serialized, data, msg_type)
+            if msg is not None:
+                callback(msg)
+        return self.create_subscription(msg_type, topic, on_bytes, qos, raw=True)
+
     def parse(self, topic: str, parse: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         """Return the parsed message, or None after counting and logging an InputRejected."""
         try:

@@ -13,13 +13,18 @@ Times are integer nanoseconds (:mod:`adaptive_friction_ros.core.timebase`).
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Any, Sequence
 
+from adaptive_friction_ros.core import cdr
 from adaptive_friction_ros.core.timebase import NS_PER_S
 from builtin_interfaces.msg import Time
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
 
 __all__ = ['InputRejected', 'REASONS', 'JointOrder', 'read_array', 'stamp_to_ns',
-           'ns_to_stamp', 'finite']
+           'ns_to_stamp', 'finite', 'read_serialized', 'CDR_READERS']
 
 #: Why an input is rejected (the keys of the per-reason counts on /diagnostics).
 REASONS = {
@@ -29,7 +34,13 @@ REASONS = {
     'old_stamp': 'a stamp not newer than the last accepted one',
     'layout': 'a Float64MultiArray layout other than one "joints" dimension of the joint count',
     'empty': 'a trajectory without a point',
+    'malformed': 'bytes that do not deserialise as a message of the topic type',
 }
+
+
+#: The loop's input types read straight from their CDR bytes (:mod:`..core.cdr`).
+CDR_READERS = {JointState: cdr.read_joint_state, JointTrajectory: cdr.read_joint_trajectory,
+               Float64MultiArray: cdr.read_float64_multi_array}
 
 
 class InputRejected(ValueError):
@@ -39,6 +50,28 @@ class InputRejected(ValueError):
         super().__init__(f'{reason}: {detail}')
         self.reason = reason
         self.detail = detail
+
+
+def read_serialized(data: bytes, msg_type: Any) -> Any:
+    """
+    Return the message of ``msg_type`` serialized in ``data`` (raise InputRejected).
+
+    The types of :data:`CDR_READERS` come back as the light views of
+    :mod:`adaptive_friction_ros.core.cdr` (the message's attribute names, tuples for
+    arrays), anything else (another type, an encapsulation that reader does not take) from
+    rclpy's deserialiser; bytes neither reads are ``malformed``.
+    """
+    read = CDR_READERS.get(msg_type)
+    problem = ''
+    if read is not None:
+        try:
+            return read(data)
+        except cdr.CdrError as exc:
+            problem = str(exc)
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception as exc:  # noqa: B902 - whatever the C deserialiser raises
+        raise InputRejected('malformed', problem or ' '.join(str(exc).split())[:200]) from None
 
 
 def stamp_to_ns(stamp: Time) -> int:

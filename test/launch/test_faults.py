@@ -4,7 +4,7 @@ Malformed messages injected into a running graph never reach the actuator (safet
 A separate node (:class:`afr_faults.FaultInjector`) publishes 1000 bad messages of every
 kind, spread over the input topics each kind applies to, while the launcher runs fig3a: NaN
 or inf values, wrong lengths, unknown joint names, old stamps, wrong array layouts, an
-empty trajectory.  Every node
+empty trajectory, bytes that do not deserialise.  Every node
 counts each one it receives as rejected, with its reason (the "rejected on exit" line of
 its log), and keeps its last good input:
 
@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 ROUNDS = 1000
-#: one round (one bad message of every kind: 6) every 20 ms: 300 bad messages a second
+#: one round (one bad message of every kind: 7) every 20 ms: 350 bad messages a second
 #: beside the graph's own ~5000.  Each costs every node that reads it ~0.1 ms of CPU;
 #: much faster floods load this 2-core machine enough to delay the loop itself.
 ROUND_S = 0.02
