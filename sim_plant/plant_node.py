@@ -149,7 +149,7 @@ class PlantNode(LoopNode):
         if self._wait_timer is not None:
             self._wait_timer.cancel()
         self.started = True
-        now = self.get_clock().now().nanoseconds
+        now = self.now_ns()
         self.epoch_ns = 0 if self.mode == 'lockstep' else now
         self._last_tick_ns = now
         self._publish()
@@ -194,7 +194,7 @@ class PlantNode(LoopNode):
 
     def _on_cycle(self) -> None:
         start = time.perf_counter_ns()
-        now = self.get_clock().now().nanoseconds
+        now = self.now_ns()
         u = self._fresh_command()
         if self.sensor is None:
             self._step(u, now - self._last_tick_ns)

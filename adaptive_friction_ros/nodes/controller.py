@@ -257,7 +257,7 @@ class ControllerNode(LoopNode):
         self._used_state = self._n_states
         # the newest reference, carried to the state's stamp (the estimator does the same)
         self._command(state, sample_at(ref[1], seconds(state[0] - ref[0])))
-        self._latency.add((self.get_clock().now().nanoseconds - state[0]) / 1e3)
+        self._latency.add((self.now_ns() - state[0]) / 1e3)
 
     def _command(self, state, ref) -> None:
         start = time.perf_counter_ns()

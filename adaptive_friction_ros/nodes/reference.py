@@ -71,7 +71,7 @@ class ReferenceNode(LoopNode):
     def _on_timer(self) -> None:
         if self.start.first_ns is None:
             return
-        now = self.get_clock().now().nanoseconds
+        now = self.now_ns()
         self.diagnostics.tick()
         if not self.start.closed:   # hold t = 0 until the loop is closed
             self._publish(now, 0.0)

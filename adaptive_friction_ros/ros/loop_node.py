@@ -87,6 +87,18 @@ class LoopNode(Node):
         problems = self.diagnostics.stale_inputs or self.diagnostics.rejected_messages
         return (WARN, 'stale or rejected inputs', {}) if problems else (OK, 'ok', {})
 
+    def now_ns(self) -> int:
+        """
+        Return the node's ROS time, ns.
+
+        Realtime refuses ``use_sim_time`` (:meth:`_time_source_change`), so its ROS time is
+        the system clock, read directly: ``get_clock().now()`` builds two Python objects
+        per call, a few us in every cycle.
+        """
+        if self.mode == 'realtime':
+            return time.time_ns()
+        return self.get_clock().now().nanoseconds
+
     # -- cycle boundary ------------------------------------------------------------------
     def begin_cycle(self) -> None:
         """Apply a staged parameter change, if any (call first in every cycle)."""
