@@ -17,7 +17,8 @@ bytes), then the fields in order; each primitive is aligned to its own size coun
 the end of the header; a string is a uint32 length (counting its NUL), the UTF-8 bytes and
 the NUL; a sequence is a uint32 count, then its elements.  Anything else (another
 encapsulation, a payload cut short, a string without its NUL) raises :class:`CdrError`,
-and the caller falls back to the generic deserialiser.  No rclpy here.
+and the caller falls back to the generic deserialiser.  A count larger than the payload
+needs no check of its own: reading stops at the first element past its end.  No rclpy.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ class Float64MultiArrayView:
 def _begin(data: bytes) -> tuple[str, struct.Struct, struct.Struct, struct.Struct]:
     """Return the byte order and the (uint32, Time, uint32 pair) structs of a payload."""
     order = _ORDERS.get(bytes(data[:2]))
-    if order is None or len(data) < 4:
+    if order is None:
         raise CdrError(f'not plain CDR (encapsulation {bytes(data[:4]).hex() or "none"})')
     return (order, *_STRUCTS[order])
 
@@ -121,8 +122,6 @@ def _strings(data: bytes, pos: int, u32: struct.Struct) -> tuple[list[str], int]
     pos = (pos + 3) & ~3
     (n,) = u32.unpack_from(data, pos)
     pos += 4
-    if 5 * n > len(data) - pos:
-        raise CdrError(f'sequence of {n} strings at {pos} overruns the payload')
     out = []
     for _ in range(n):
         pos = (pos + 3) & ~3
@@ -139,7 +138,7 @@ def _doubles(data: bytes, pos: int, order: str,
     pos += 4
     if not n:
         return (), pos
-    pos += 4 - (pos & 4)        # 8-aligned from the header's end (offset 4): pos % 8 == 4
+    pos += 4 - pos % 8          # 8-aligned from the header's end (offset 4): pos % 8 == 4
     end = pos + 8 * n
     if end > len(data):
         raise CdrError(f'{n} doubles at {pos} overrun the payload of {len(data)} bytes')
@@ -178,8 +177,6 @@ def read_joint_trajectory(data: bytes) -> JointTrajectoryView:
         pos = (pos + 3) & ~3
         (n,) = u32.unpack_from(data, pos)
         pos += 4
-        if 24 * n > len(data) - pos:    # four sequence counts and a Duration at least
-            raise CdrError(f'sequence of {n} points at {pos} overruns the payload')
         points = []
         for _ in range(n):
             point = TrajectoryPointView()
@@ -203,8 +200,6 @@ def read_float64_multi_array(data: bytes) -> Float64MultiArrayView:
     try:
         (n,) = u32.unpack_from(data, 4)
         pos = 8
-        if 13 * n > len(data) - pos:    # a one-byte label, its length, size and stride
-            raise CdrError(f'sequence of {n} dimensions overruns the payload')
         dims = []
         for _ in range(n):
             dim = DimensionView()

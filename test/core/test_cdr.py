@@ -109,8 +109,31 @@ def joint_state_bytes(*, little: bool = True) -> bytes:
 def test_every_truncation_raises(little):
     data = joint_state_bytes(little=little)
     for end in range(len(data)):
-        with pytest.raises(cdr.CdrError):
+        with pytest.raises(cdr.CdrError, match=r'\S'):     # a message that says what
             cdr.read_joint_state(data[:end])
+
+
+def test_the_errors_say_what_is_wrong():
+    data = joint_state_bytes()
+    with pytest.raises(cdr.CdrError, match=r'encapsulation 0002'):
+        cdr.read_joint_state(b'\x00\x02' + data[2:])
+    with pytest.raises(cdr.CdrError, match=r'encapsulation none'):
+        cdr.read_joint_state(b'')
+    with pytest.raises(cdr.CdrError, match=f'2 doubles at 100 overrun the payload of '
+                       f'{len(data) - 9} bytes'):
+        cdr.read_joint_state(data[:-9])                # inside the efforts (from 100)
+    with pytest.raises(cdr.CdrError, match='payload of 14 bytes cut short'):
+        cdr.read_joint_state(data[:14])                # inside the frame id's length
+    layout = T['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)
+    empties = {'trajectory_msgs/msg/JointTrajectory': T['trajectory_msgs/msg/JointTrajectory'](
+                   header=header(0, 0, ''), joint_names=[], points=[]),
+               'std_msgs/msg/Float64MultiArray': T['std_msgs/msg/Float64MultiArray'](
+                   layout=layout, data=arr([]))}
+    for read, name in ((cdr.read_joint_trajectory, 'trajectory_msgs/msg/JointTrajectory'),
+                       (cdr.read_float64_multi_array, 'std_msgs/msg/Float64MultiArray')):
+        empty = bytes(TS.serialize_cdr(empties[name], name))
+        with pytest.raises(cdr.CdrError, match=f'payload of {len(empty) - 1} bytes cut short'):
+            read(empty[:-1])
 
 
 def test_other_encapsulations_raise():
@@ -133,8 +156,9 @@ def test_a_string_without_its_nul_or_not_utf8_raises():
         cdr.read_joint_state(bytes(data))
 
 
-def test_a_count_the_payload_cannot_hold_raises():
+@pytest.mark.parametrize('at', [24, 44, 68, 92])    # names, positions, velocities, efforts
+def test_a_count_the_payload_cannot_hold_raises(at):
     data = bytearray(joint_state_bytes())
-    data[24:28] = (2**31).to_bytes(4, 'little')   # the name count, after 'base'
-    with pytest.raises(cdr.CdrError, match='overruns'):
+    data[at:at + 4] = (2**31).to_bytes(4, 'little')
+    with pytest.raises(cdr.CdrError):
         cdr.read_joint_state(bytes(data))
