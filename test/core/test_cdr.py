@@ -115,7 +115,7 @@ def test_every_truncation_raises(little):
 
 def test_the_errors_say_what_is_wrong():
     data = joint_state_bytes()
-    with pytest.raises(cdr.CdrError, match=r'encapsulation 0002'):
+    with pytest.raises(cdr.CdrError, match=r'encapsulation 00020000\)'):
         cdr.read_joint_state(b'\x00\x02' + data[2:])
     with pytest.raises(cdr.CdrError, match=r'encapsulation none'):
         cdr.read_joint_state(b'')

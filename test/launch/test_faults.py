@@ -104,7 +104,9 @@ def test_faults_never_reach_the_actuator_in_realtime(launcher, ros_context, tmp_
     limits = tmp_path / 'limits.yaml'
     limits.write_text(f'plant:\n  ros__parameters:\n    effort_limit: [{LIMIT}]\n'
                       f'controller:\n  ros__parameters:\n    effort_limit: [{LIMIT}]\n')
-    args = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration', '23', '--params',
+    # 1000 rounds take 20 s from about 1 s into the run; 28 s leave room for an injector
+    # that starts late on a loaded machine (a round sent after the run is counted by no node)
+    args = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration', '28', '--params',
             limits, '--no-plots')
     code, output = launcher.run(*args, '--out', tmp_path / 'clean', timeout_s=300.0)
     assert code == 0, output
