@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
 import numpy as np
+from sim_plant.batch_arm_midpoint import ArmMidpoint
 from sim_plant.batch_friction import BatchFriction
 from sim_plant.batch_modes import stick_slip
 
@@ -47,6 +48,9 @@ class BatchSubstepPlant:
         self._has_limit = self.limit > 0.0
         self._any_limit = bool(self._has_limit.any())
         self.substeps = int(substeps)
+        # the arm's substeps without events in fewer numpy calls (kc(x) takes the general loop)
+        self._midpoint = None if arm is None or friction.depends_on_position else \
+            ArmMidpoint(arm, friction, runs)
         self.reset()
 
     def reset(self) -> None:
@@ -85,8 +89,19 @@ class BatchSubstepPlant:
                 applied[over] = np.copysign(self.limit[over], applied[over])
         t0 = self.t_ns / 1e9
         h = (dt_ns / 1e9) / self.substeps
+        midpoint, modes = self._midpoint, None
         for j in range(self.substeps):
-            self._substep(applied, t0 + j * h, h)
+            t = t0 + j * h
+            if midpoint is not None:
+                tm = t + (h - h) + 0.5 * h                      # as _substep takes it
+                if modes is None:
+                    modes = midpoint.modes(self._w, tm)
+                moved = midpoint.substep(self._th, self._w, modes, applied, tm, h)
+                if moved is not None:
+                    self._th, self._w = moved
+                    continue
+            self._substep(applied, t, h)
+            modes = None
         self.t_ns += dt_ns
         self._u = applied
 

@@ -21,14 +21,24 @@ from __future__ import annotations
 from typing import Sequence
 
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
-from adaptive_friction_ros.core.shaping_batch import chord
+from adaptive_friction_ros.core.shaping_batch import chord_per_joint
 import numpy as np
 
-__all__ = ['BatchComputedTorque', 'BatchCoupledLyapunov']
+__all__ = ['BatchComputedTorque', 'BatchCoupledLyapunov', 'joint_major']
+
+
+def joint_major(a: np.ndarray) -> np.ndarray:
+    """Return ``a`` (runs, n) with each joint's column contiguous: the plant's layout."""
+    return np.asfortranarray(np.asarray(a, dtype=float))
 
 
 class BatchCoupledLyapunov:
-    """The coupled (or per-joint) Lyapunov estimator of the arm over runs."""
+    """
+    The coupled (or per-joint) Lyapunov estimator of the arm over runs.
+
+    Every (runs, 2) array is joint-major (:func:`joint_major`), as the plant's states are:
+    numpy takes two arrays of one layout in a third of the time of mixed layouts.
+    """
 
     def __init__(self, *, arm: ArmConstants, shapes: Sequence[str], k: np.ndarray,
                  mu: np.ndarray, khat_initial: np.ndarray, khat_max: np.ndarray,
@@ -36,9 +46,9 @@ class BatchCoupledLyapunov:
                  stuck_learning: str = 'raise_only') -> None:
         self.arm = arm
         self.shapes = list(shapes)
-        self.k, self.mu = np.asarray(k, dtype=float), np.asarray(mu, dtype=float)
-        self.khat_max = np.asarray(khat_max, dtype=float)
-        self._initial = np.asarray(khat_initial, dtype=float)
+        self.k, self.mu = joint_major(k), joint_major(mu)
+        self.khat_max = joint_major(khat_max)
+        self._initial = joint_major(khat_initial)
         self.coupled = bool(coupled)
         self.intent = bool(intent)
         self.raise_only = stuck_learning == 'raise_only'
@@ -48,63 +58,61 @@ class BatchCoupledLyapunov:
     def reset(self) -> None:
         """Return to the initial estimate and forget the previous sample."""
         self.khat = np.minimum(np.maximum(self._initial, 0.0), self.khat_max)
-        self._x = self._v = None
+        self.restart()
 
     def restart(self) -> None:
         """Forget the previous sample (not the estimate)."""
         self._x = self._v = None
+        self._s = self._speed = None           # its signs and speeds
 
     def update(self, t: float, dt: float, x: np.ndarray, v: np.ndarray, u: np.ndarray,
                ref=None) -> np.ndarray:
         """Process the states at step k (runs, 2) and return khat_k (runs, 2), N."""
         x0, v0 = self._x, self._v
-        self._x, self._v = np.array(x, dtype=float), np.array(v, dtype=float)
+        x1, v1 = np.array(x, order='F'), np.array(v, order='F')
+        self._x, self._v = x1, v1
+        s1, speed1 = np.sign(v1), np.abs(v1)
+        s0, speed0 = self._s, self._speed
+        self._s, self._speed = s1, speed1
         if x0 is None or dt <= 0.0:
             return self.khat
-        v1 = self._v
-        a, b, d, b1, b2 = arm_terms(self.arm, x0[:, 0], x0[:, 1], v0[:, 0], v0[:, 1])
+        m11, m12, m22, b1, b2 = arm_terms(self.arm, x0[:, 0], x0[:, 1], v0[:, 0], v0[:, 1])
         if self.coupled:
-            det = a * d - b * b
-            minv = [[d / det, -b / det], [-b / det, a / det]]
+            det = m11 * m22 - m12 * m12
+            i00, i01, i11 = m22 / det, -m12 / det, m11 / det        # M^-1
         else:
-            one, zero = np.ones_like(a), np.zeros_like(a)
-            minv = [[one, zero], [zero, one]]
-        drive = (u[:, 0] - b1, u[:, 1] - b2)
-        a0 = [minv[i][0] * drive[0] + minv[i][1] * drive[1] for i in range(2)]
-        s0, s1 = np.sign(v0), np.sign(v1)
+            i00 = i11 = np.ones_like(m11)
+            i01 = np.zeros_like(m11)
+        drive0, drive1 = u[:, 0] - b1, u[:, 1] - b2
+        a0 = np.empty_like(v1)                      # M^-1 (tau - V - G) at the step's start
+        np.add(i00 * drive0, i01 * drive1, a0[:, 0])
+        np.add(i01 * drive0, i11 * drive1, a0[:, 1])
+        inverse_diag = np.empty_like(v1)
+        inverse_diag[:, 0], inverse_diag[:, 1] = i00, i11
         broken = (s0 != s1) & (s0 != 0.0)          # stops or reverses within the step
         moving = s1 != 0.0
-        new = self.khat.copy()
-        s_all, sigma_all, hold = [], [], []
-        for i in range(2):
-            push = np.sign(a0[i]) if self.intent else np.zeros_like(a0[i])
-            s = np.where(moving[:, i], s1[:, i], push)
-            held = broken[:, i] | (s == 0.0)
-            if self.hold_at_rest:
-                held |= ~moving[:, i]
-            sigma = chord(self.shapes[i], self.k[:, i], self.mu[:, i], np.abs(v0[:, i]),
-                          np.abs(v1[:, i]))
-            sigma = np.fmin(sigma, (1.0 / minv[i][i]) / dt)
-            s = np.where(held, 0.0, s)
-            s_all.append(s)
-            sigma_all.append(sigma)
-            hold.append(held)
-        fhat = [s_all[j] * self.khat[:, j] for j in range(2)]
-        dv = v1 - v0
-        for i in range(2):
-            coupled_broken = np.zeros_like(hold[i])
-            for j in range(2):
-                coupled_broken |= broken[:, j] & (minv[i][j] != 0.0)
-            s, k0 = s_all[i], self.khat[:, i]
-            predicted = a0[i] - (minv[i][0] * fhat[0] + minv[i][1] * fhat[1])
-            speed = np.where(moving[:, i], s * dv[:, i], 0.0)
-            k1 = k0 + sigma_all[i] * (s * predicted * dt - speed)
-            if self.raise_only:
-                k1 = np.where((k1 < k0) & (s0[:, i] == 0.0) & ~moving[:, i], k0, k1)
-            k1 = np.minimum(np.maximum(k1, 0.0), self.khat_max[:, i])
-            new[:, i] = np.where(hold[i] | coupled_broken, k0, k1)
-        self.khat = new
-        return new
+        s = np.where(moving, s1, np.sign(a0) if self.intent else 0.0)
+        held = broken | (s == 0.0)
+        if self.hold_at_rest:
+            held |= ~moving
+        sigma = np.fmin(chord_per_joint(self.shapes, self.k, self.mu, speed0, speed1),
+                        (1.0 / inverse_diag) / dt)
+        s = np.where(held, 0.0, s)
+        k0 = self.khat
+        fhat = s * k0
+        predicted = np.empty_like(v1)               # a0 - M^-1 S khat
+        np.subtract(a0[:, 0], i00 * fhat[:, 0] + i01 * fhat[:, 1], predicted[:, 0])
+        np.subtract(a0[:, 1], i01 * fhat[:, 0] + i11 * fhat[:, 1], predicted[:, 1])
+        speed = np.where(moving, s * (v1 - v0), 0.0)
+        k1 = k0 + sigma * (s * predicted * dt - speed)
+        if self.raise_only:
+            k1 = np.where((k1 < k0) & (s0 == 0.0) & ~moving, k0, k1)
+        k1 = np.minimum(np.maximum(k1, 0.0), self.khat_max)
+        if np.count_nonzero(broken):   # held too: coupled through M^-1 to such a joint
+            held |= broken & (inverse_diag != 0.0)
+            held |= broken[:, ::-1] & (i01 != 0.0)[:, None]
+        self.khat = np.where(held, k0, k1)
+        return self.khat
 
 
 class BatchComputedTorque:
@@ -114,9 +122,10 @@ class BatchComputedTorque:
                  effort_limit: np.ndarray, intent: bool = True,
                  compensate: bool = True) -> None:
         self.arm = arm
-        self.kp, self.kv = np.asarray(kp, dtype=float), np.asarray(kv, dtype=float)
-        self.limit = np.asarray(effort_limit, dtype=float)
+        self.kp, self.kv = joint_major(kp), joint_major(kv)
+        self.limit = joint_major(effort_limit)
         self._has_limit = self.limit > 0.0
+        self._any_limit = bool(self._has_limit.any())
         self.intent = bool(intent)
         self.compensate = bool(compensate)
 
@@ -127,12 +136,15 @@ class BatchComputedTorque:
         pos, vel, acc = ref
         tau1 = acc + self.kv * (vel - v) + self.kp * (pos - x)
         m11, m12, m22, b1, b2 = arm_terms(self.arm, x[:, 0], x[:, 1], v[:, 0], v[:, 1])
-        u = np.stack((m11 * tau1[:, 0] + m12 * tau1[:, 1] + b1,
-                      m12 * tau1[:, 0] + m22 * tau1[:, 1] + b2), axis=1)
+        t0, t1 = tau1[:, 0], tau1[:, 1]
+        u = np.empty_like(tau1)
+        np.add(m11 * t0 + m12 * t1, b1, u[:, 0])
+        np.add(m12 * t0 + m22 * t1, b2, u[:, 1])
         if self.compensate:
-            push = np.sign(tau1) if self.intent else np.zeros_like(tau1)
+            push = np.sign(tau1) if self.intent else 0.0
             u = u + khat * np.where(v != 0.0, np.sign(v), push)
-        over = self._has_limit & (np.abs(u) > self.limit)
-        if np.count_nonzero(over):
-            u[over] = np.copysign(self.limit[over], u[over])
+        if self._any_limit:
+            over = self._has_limit & (np.abs(u) > self.limit)
+            if np.count_nonzero(over):
+                u[over] = np.copysign(self.limit[over], u[over])
         return u

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from adaptive_friction_ros.core.shaping_batch import chord
+from adaptive_friction_ros.core.shaping_batch import chord_per_joint
 import numpy as np
 
 __all__ = ['BatchEstimatorError', 'BatchFixed', 'BatchLyapunov']
@@ -81,7 +81,6 @@ class BatchLyapunov:
         self.intent = bool(intent)
         self.raise_only = stuck_learning == 'raise_only'
         self.hold_at_rest = stuck_learning == 'hold'
-        self._one_shape = len(set(self.shapes)) == 1
         self.reset()
 
     def reset(self) -> None:
@@ -93,14 +92,6 @@ class BatchLyapunov:
     def restart(self) -> None:
         """Forget the previous sample (not the estimate): no step from it."""
         self._v = self._s = None
-
-    def _chord(self, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
-        if self._one_shape:
-            return chord(self.shapes[0], self.k, self.mu, s0, s1)
-        out = np.empty_like(s0)
-        for j, shape in enumerate(self.shapes):
-            out[:, j] = chord(shape, self.k[:, j], self.mu[:, j], s0[:, j], s1[:, j])
-        return out
 
     def update(self, t: float, dt: float, x: np.ndarray, v: np.ndarray, u: np.ndarray,
                ref=None) -> np.ndarray:
@@ -127,7 +118,8 @@ class BatchLyapunov:
             hold |= ~moving
         if self.hold_at_rest:
             hold |= ~moving
-        sigma = np.fmin(self._chord(np.abs(v0), np.abs(v1)), self.mass / dt)
+        sigma = np.fmin(chord_per_joint(self.shapes, self.k, self.mu, np.abs(v0), np.abs(v1)),
+                        self.mass / dt)
         k0 = self.khat
         # at rest at both ends v1 - v0 = 0: no speed term, as in the scalar law
         k1 = k0 + sigma * ((s * u - k0) * dt / self.mass - s * (v1 - v0))

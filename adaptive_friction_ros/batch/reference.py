@@ -38,7 +38,8 @@ class BatchReference:
         """Return (positions, velocities, accelerations), each (K, runs, n), at times ``t``."""
         runs, n = self.amplitude.shape
         tt = np.asarray(t, dtype=float)[:, None]
-        pos = np.zeros((tt.shape[0], runs, n))
+        # joint-major (each joint's (K, runs) contiguous): the layout of the plant's states
+        pos = np.zeros((tt.shape[0], n, runs)).transpose(0, 2, 1)
         vel = np.zeros_like(pos)
         acc = np.zeros_like(pos)
         for j, shape in enumerate(self.shapes):

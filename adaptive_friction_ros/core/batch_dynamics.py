@@ -34,6 +34,10 @@ def arm_terms(k: ArmConstants, th0: np.ndarray, th1: np.ndarray, w0: np.ndarray 
     m11 = k22 + k11c * c2 + k11
     h = kh * np.sin(th1)
     g2 = kg2 * np.cos(th0 + th1)
-    b1 = -h * w1 * w1 - 2.0 * h * w0 * w1 + g2 + kg1 * np.cos(th0)
-    b2 = h * w0 * w0 + g2
+    hw0 = h * w0
+    hw0w1 = hw0 * w1
+    # b1 = -h w1 w1 - 2 h w0 w1 + g2 + kg1 cos th0, the same bits in two calls fewer:
+    # negating and doubling commute with rounding
+    b1 = g2 - (h * w1 * w1 + (hw0w1 + hw0w1)) + kg1 * np.cos(th0)
+    b2 = hw0 * w0 + g2
     return m11, m12, k22, b1, b2

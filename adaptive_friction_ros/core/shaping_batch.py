@@ -13,9 +13,11 @@ the units of g per m/s.
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
-__all__ = ['chord', 'ShapingError', 'SHAPES']
+__all__ = ['chord', 'chord_per_joint', 'ShapingError', 'SHAPES']
 
 #: Above this argument the scalar chord takes the difference of values (no expm1).
 _EXPM1_MAX = 700.0
@@ -88,3 +90,18 @@ def chord(shape: str, k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
     except KeyError:
         raise ShapingError(f'unknown shape {shape!r}; known: {", ".join(SHAPES)}') from None
     return fn(k, mu, np.asarray(s0, dtype=float), np.asarray(s1, dtype=float))
+
+
+def chord_per_joint(shapes: Sequence[str], k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
+                    s1: np.ndarray) -> np.ndarray:
+    """
+    Return the chord slopes (runs, n) of joint j's ``shapes[j]`` (arrays (runs, n)).
+
+    One call over every joint when they share a shape.  Under ``np.errstate(all='ignore')``.
+    """
+    if len(set(shapes)) == 1:
+        return chord(shapes[0], k, mu, s0, s1)
+    out = np.empty_like(s0)
+    for j, shape in enumerate(shapes):
+        out[:, j] = chord(shape, k[:, j], mu[:, j], s0[:, j], s1[:, j])
+    return out
