@@ -26,6 +26,7 @@ are, is kept; the few runs with a joint at rest are patched by index.  Arrays ar
 from __future__ import annotations
 
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
+from adaptive_friction_ros.core.batch_scalars import scalar
 import numpy as np
 from sim_plant.batch_friction import BatchFriction
 
@@ -66,17 +67,22 @@ class ArmMidpoint:
                             np.flatnonzero(rest[1]), np.flatnonzero(alone[1]), static)
 
     def _accelerations(self, x0: np.ndarray, x1: np.ndarray, v0: np.ndarray, v1: np.ndarray,
-                       tau: np.ndarray, f0: np.ndarray, f1: np.ndarray,
-                       rest: tuple | None) -> tuple:
-        """Return (a0, a1, M12, tau0 - b1, tau1 - b2): M a = tau - b - F, joints at rest held."""
+                       tau: np.ndarray, f0: np.ndarray, f1: np.ndarray, rest: tuple | None,
+                       out: np.ndarray) -> tuple:
+        """
+        Write M^-1 (tau - b - F) into ``out`` (2, runs), joints at rest held (a = 0).
+
+        Return (M12, tau0 - b1, tau1 - b2) for the stick/slip test.
+        """
         m11, m12, k22, b1, b2 = arm_terms(self.arm, x0, x1, v0, v1)
         d0 = tau[0] - b1
         d1 = tau[1] - b2
         r0 = d0 - f0
         r1 = d1 - f1
         det = m11 * k22 - m12 * m12
-        a0 = (k22 * r0 - m12 * r1) / det
-        a1 = (m11 * r1 - m12 * r0) / det
+        a0, a1 = out[0], out[1]
+        np.divide(k22 * r0 - m12 * r1, det, a0)
+        np.divide(m11 * r1 - m12 * r0, det, a1)
         if rest is not None:          # one joint sliding: r / its M_ii; at rest: 0
             rest0, alone0, rest1, alone1 = rest[2:6]
             if alone0.size:
@@ -85,18 +91,19 @@ class ArmMidpoint:
                 a1[alone1] = r1[alone1] / k22[alone1]
             a0[rest0] = 0.0
             a1[rest1] = 0.0
-        return a0, a1, m12, d0, d1
+        return m12, d0, d1
 
     @staticmethod
-    def _breaks_away(stage: tuple, static: np.ndarray, rest: tuple) -> bool:
+    def _breaks_away(acc: np.ndarray, terms: tuple, static: np.ndarray, rest: tuple) -> bool:
         """Return whether a joint at rest breaks away (the stick/slip test's first pass)."""
-        a0, a1, m12, d0, d1 = stage
+        m12, d0, d1 = terms
         # the force that holds joint i at rest: tau_i - b_i - M_ij a_j (its own a_i = 0);
         # |held| > static is the test's excess |held| - static > 0
-        if rest[2].size and np.count_nonzero(rest[0] & (np.abs(d0 - m12 * a1) > static[0])):
+        if rest[2].size and np.count_nonzero(
+                rest[0] & (np.abs(d0 - m12 * acc[1]) > static[0])):
             return True
         return bool(rest[4].size) and bool(
-            np.count_nonzero(rest[1] & (np.abs(d1 - m12 * a0) > static[1])))
+            np.count_nonzero(rest[1] & (np.abs(d1 - m12 * acc[0]) > static[1])))
 
     def substep(self, th: np.ndarray, w: np.ndarray, modes: Modes, tau: np.ndarray,
                 t_mid: float, h: float) -> tuple[np.ndarray, np.ndarray] | None:
@@ -106,34 +113,37 @@ class ArmMidpoint:
         ``modes`` = :meth:`modes` of ``w``.  The events (a breakaway, a joint that stops or
         reverses) return None: the caller takes the general substep from ``th``, ``w``,
         which locates them.  ``t_mid`` is the substep's midpoint time (kc(t) taken there).
+        ``th1``, ``w1`` are the rows of one (4, runs) array, as ``th``, ``w`` may be.
         """
         signs, kin, rest = modes
         fr = self.friction
         if h != self._h:
-            self._h, self._step, self._half = h, np.array(h), np.array(0.5 * h)
-        step, half = self._step, self._half
-        th0, th1, w0, w1 = th[0], th[1], w[0], w[1]
+            self._h, self._step, self._half = h, scalar(h), scalar(0.5 * h)
+        state = th.base
+        if state is None or state is not w.base or state.shape[0] != 4:
+            state = np.concatenate((th, w))
+        # the state (th, w) and its rates (w, a): both RK2 updates in one call each
+        rates = np.empty_like(state)
+        rates[:2] = w
         if kin is None:
             levels = fr.level(t_mid, th)
             f = fr.kinetic(signs, w, levels)
             f0, f1 = f[0], f[1]
         else:
             f0, f1 = kin
-        stage = self._accelerations(th0, th1, w0, w1, tau, f0, f1, rest)
+        terms = self._accelerations(th[0], th[1], w[0], w[1], tau, f0, f1, rest, rates[2:])
         if rest is not None and self._breaks_away(
-                stage, fr.static_level(t_mid, th) if rest[6] is None else rest[6], rest):
+                rates[2:], terms, fr.static_level(t_mid, th) if rest[6] is None else rest[6],
+                rest):
             return None
-        wm = np.empty_like(w)
-        np.add(w0, half * stage[0], wm[0])
-        np.add(w1, half * stage[1], wm[1])
+        mid = state + self._half * rates                # (th + h/2 w, w + h/2 a0)
+        rates = np.empty_like(state)
+        rates[:2] = mid[2:]
         if kin is None:
-            f = fr.kinetic(signs, wm, levels)
+            f = fr.kinetic(signs, mid[2:], levels)
             f0, f1 = f[0], f[1]
-        a0, a1 = self._accelerations(th0 + half * w0, th1 + half * w1, wm[0], wm[1], tau,
-                                     f0, f1, rest)[:2]
-        w_end = np.empty_like(w)
-        np.add(w0, step * a0, w_end[0])
-        np.add(w1, step * a1, w_end[1])
-        if np.count_nonzero(np.sign(w_end) != signs):
+        self._accelerations(mid[0], mid[1], mid[2], mid[3], tau, f0, f1, rest, rates[2:])
+        end = state + self._step * rates                # (th + h wm, w + h a1)
+        if np.count_nonzero(np.sign(end[2:]) != signs):
             return None
-        return th + step * wm, w_end
+        return end[:2], end[2:]

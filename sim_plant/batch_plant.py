@@ -19,6 +19,7 @@ stuck joints are computed on their index subset only.
 
 from __future__ import annotations
 
+from adaptive_friction_ros.core.batch_scalars import HALF, scalar, ZERO
 import numpy as np
 
 __all__ = ['BatchCoulombPlant', 'BatchPlantError']
@@ -53,6 +54,7 @@ class BatchCoulombPlant:
         self._has_limit = self.limit > 0.0
         self._any_limit = bool(self._has_limit.any())
         self.shape = shape
+        self._dt_ns, self._dt = None, None          # the step and dt as a 0-d array
         self.reset()
 
     def reset(self) -> None:
@@ -68,9 +70,12 @@ class BatchCoulombPlant:
 
     def step(self, u: np.ndarray, dt_ns: int) -> None:
         """Advance every run by ``dt_ns`` nanoseconds with the command ``u`` (runs, n) held."""
-        dt = dt_ns / 1e9
-        applied = np.array(u, dtype=float)
+        if dt_ns != self._dt_ns:
+            self._dt_ns, self._dt = dt_ns, scalar(dt_ns / 1e9)
+        dt = self._dt
+        applied = np.asarray(u, dtype=float)
         if self._any_limit:
+            applied = applied.copy()
             over = self._has_limit & (np.abs(applied) > self.limit)
             self.saturated = over
             if np.count_nonzero(over):
@@ -79,14 +84,16 @@ class BatchCoulombPlant:
         # the branches not taken divide by zero: call under np.errstate(all='ignore')
         a = (applied - np.sign(v) * self.kc) / m
         # moving on: same signs (a / v >= 0) or the stop lies beyond the step
-        on = (a / v >= 0.0) | (-v / a > dt)
-        on &= v != 0.0
-        x1 = x + v * dt + 0.5 * a * dt * dt
-        v1 = v + a * dt
+        on = (a / v >= ZERO) | (-v / a > dt)
+        on &= v != ZERO
+        a_dt = a * dt
+        # x + v dt + a dt dt / 2, the same bits: halving commutes with rounding
+        x1 = x + v * dt + a_dt * HALF * dt
+        v1 = v + a_dt
         if np.count_nonzero(on) != on.size:
             idx = np.flatnonzero(~on)
             xr, vr = self._from_rest(idx, x.ravel()[idx], v.ravel()[idx], a.ravel()[idx],
-                                     applied.ravel()[idx], dt)
+                                     applied.ravel()[idx], float(dt))
             x1.ravel()[idx] = xr
             v1.ravel()[idx] = vr
         self.x, self.v = x1, v1

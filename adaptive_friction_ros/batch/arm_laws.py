@@ -21,7 +21,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
-from adaptive_friction_ros.core.shaping_batch import chord_per_joint
+from adaptive_friction_ros.core.shaping_batch import Chords
 import numpy as np
 
 __all__ = ['BatchComputedTorque', 'BatchCoupledLyapunov', 'joint_major']
@@ -47,6 +47,7 @@ class BatchCoupledLyapunov:
         self.arm = arm
         self.shapes = list(shapes)
         self.k, self.mu = joint_major(k), joint_major(mu)
+        self._chords = Chords(self.shapes, self.k, self.mu)
         self.khat_max = joint_major(khat_max)
         self._initial = joint_major(khat_initial)
         self.coupled = bool(coupled)
@@ -95,7 +96,7 @@ class BatchCoupledLyapunov:
         held = broken | (s == 0.0)
         if self.hold_at_rest:
             held |= ~moving
-        sigma = np.fmin(chord_per_joint(self.shapes, self.k, self.mu, speed0, speed1),
+        sigma = np.fmin(self._chords(speed0, speed1),
                         (1.0 / inverse_diag) / dt)
         s = np.where(held, 0.0, s)
         k0 = self.khat

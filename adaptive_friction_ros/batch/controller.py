@@ -13,6 +13,7 @@ every float operation is the scalar law's, in its order.
 
 from __future__ import annotations
 
+from adaptive_friction_ros.core.batch_scalars import ZERO
 import numpy as np
 
 __all__ = ['BatchController', 'BatchControllerError']
@@ -44,6 +45,9 @@ class BatchController:
         self.compensate = bool(compensate)
         self.g1, self.g2 = g1, g2
         self.alpha, self.lam, self.mass = alpha, lam, mass
+        # the laws' -g1 and -alpha, negated once (the same bits as negating at every step)
+        self._neg_g1 = None if g1 is None else -np.asarray(g1, dtype=float)
+        self._neg_alpha = None if alpha is None else -np.asarray(alpha, dtype=float)
         self.saturated = np.zeros(self.limit.shape, dtype=bool)
 
     def feedback(self, x: np.ndarray, v: np.ndarray,
@@ -51,10 +55,10 @@ class BatchController:
         """Return the command without the friction feed-forward (the intent push), N."""
         pos, vel, acc = ref
         if self.law == 'feedback_linearization':
-            return -self.g1 * (x - pos) - self.g2 * v
+            return self._neg_g1 * (x - pos) - self.g2 * v
         ev = v - vel
         e = ev + self.lam * (x - pos)
-        return self.mass * (-self.alpha * e - self.lam * ev + acc)
+        return self.mass * (self._neg_alpha * e - self.lam * ev + acc)
 
     def compute(self, x: np.ndarray, v: np.ndarray,
                 ref: tuple[np.ndarray, np.ndarray, np.ndarray],
@@ -62,10 +66,9 @@ class BatchController:
         """Return the effort command (runs, n) for the states, reference samples, estimates."""
         u = self.feedback(x, v, ref)
         if self.compensate:
-            if self.intent:
-                s = np.where(v != 0.0, np.sign(v), np.sign(u))
-            else:
-                s = np.sign(v)
+            s = np.sign(v)
+            if self.intent:                 # at rest: the push's sign
+                np.copyto(s, np.sign(u), where=s == ZERO)
             u = u + khat * s
         if self._any_limit:
             over = self._has_limit & (np.abs(u) > self.limit)

@@ -86,6 +86,8 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
     varying = not getattr(getattr(plant, 'friction', None), 'constant', True)
     kc = np.empty((steps, runs, n)) if varying else None
     every = max(1, steps // 20)
+    # seconds(k dt_ns) and the step seconds(k dt_ns - (k - 1) dt_ns), the same floats
+    times, step_s = t_all.tolist(), seconds(dt_ns)
     with np.errstate(all='ignore'):
         for start in range(0, steps, _BLOCK):
             stop = min(steps, start + _BLOCK)
@@ -93,12 +95,11 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
             out['xd'][start:stop], out['vd'][start:stop], out['ad'][start:stop] = \
                 pos, vel, acc
             for k in range(start, stop):
-                t = seconds(k * dt_ns)
-                dt = 0.0 if k == 0 else seconds(k * dt_ns - (k - 1) * dt_ns)
                 x, v = plant.x, plant.v
                 j = k - start
                 ref = (pos[j], vel[j], acc[j])
-                khat = estimator.update(t, dt, x, v, plant.u_applied, ref)
+                khat = estimator.update(times[k], step_s if k else 0.0, x, v, plant.u_applied,
+                                        ref)
                 u = controller.compute(x, v, ref, khat)
                 rx[k] = x
                 rv[k] = v

@@ -24,7 +24,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from adaptive_friction_ros.core.shaping_batch import chord_per_joint
+from adaptive_friction_ros.core.batch_scalars import scalar, ZERO
+from adaptive_friction_ros.core.shaping_batch import Chords
 import numpy as np
 
 __all__ = ['BatchEstimatorError', 'BatchFixed', 'BatchLyapunov']
@@ -81,17 +82,25 @@ class BatchLyapunov:
         self.intent = bool(intent)
         self.raise_only = stuck_learning == 'raise_only'
         self.hold_at_rest = stuck_learning == 'hold'
+        self._chords = Chords(self.shapes, self.k, self.mu)
+        self._dt = None
         self.reset()
 
     def reset(self) -> None:
         """Return to the initial estimate and forget the previous sample."""
         self.khat = _project(self._initial, self.khat_max)
-        self._v: np.ndarray | None = None
-        self._s: np.ndarray | None = None
+        self.restart()
 
     def restart(self) -> None:
         """Forget the previous sample (not the estimate): no step from it."""
-        self._v = self._s = None
+        # the sample's velocity and what the next step takes of it: sign, speed, moving
+        self._v = self._s = self._speed = self._moving = None
+
+    def _step_constants(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return dt as a 0-d array and the chord's cap mass / dt (kept while dt is)."""
+        if dt != self._dt:
+            self._dt, self._constants = dt, (scalar(dt), self.mass / dt)
+        return self._constants
 
     def update(self, t: float, dt: float, x: np.ndarray, v: np.ndarray, u: np.ndarray,
                ref=None) -> np.ndarray:
@@ -100,32 +109,34 @@ class BatchLyapunov:
 
         Call it under ``np.errstate(all='ignore')``: the branches not taken divide by zero.
         """
-        v0, s0 = self._v, self._s
+        v0, s0, speed0, moving0 = self._v, self._s, self._speed, self._moving
         v1 = np.array(v, dtype=float)
         s1 = np.sign(v1)
-        self._v, self._s = v1, s1
+        speed1 = np.abs(v1)
+        moving = s1 != ZERO
+        self._v, self._s, self._speed, self._moving = v1, s1, speed1, moving
         if v0 is None or dt <= 0.0:
             return self.khat
-        moving = s1 != 0.0
+        dt_array, cap = self._step_constants(dt)
+        rest = ~moving
         # a joint moving at v0 that stops or reverses by v1: held (s0 != 0 and s0 != s1)
-        hold = (s0 != s1) & (s0 != 0.0)
+        hold = (s0 != s1) & moving0
         if self.intent:
             s = np.sign(u)
             np.copyto(s, s1, where=moving)
-            hold |= s == 0.0
+            hold |= s == ZERO
         else:
             s = s1
-            hold |= ~moving
+            hold |= rest
         if self.hold_at_rest:
-            hold |= ~moving
-        sigma = np.fmin(chord_per_joint(self.shapes, self.k, self.mu, np.abs(v0), np.abs(v1)),
-                        self.mass / dt)
+            hold |= rest
+        sigma = np.fmin(self._chords(speed0, speed1), cap)
         k0 = self.khat
         # at rest at both ends v1 - v0 = 0: no speed term, as in the scalar law
-        k1 = k0 + sigma * ((s * u - k0) * dt / self.mass - s * (v1 - v0))
-        if self.raise_only:
-            np.copyto(k1, k0, where=(k1 < k0) & ~moving & (s0 == 0.0))
-        k1 = np.minimum(np.maximum(k1, 0.0), self.khat_max)
+        k1 = k0 + sigma * ((s * u - k0) * dt_array / self.mass - s * (v1 - v0))
+        if self.raise_only:         # a step stuck from end to end may not lower khat
+            np.copyto(k1, k0, where=(k1 < k0) & rest & ~moving0)
+        k1 = np.minimum(np.maximum(k1, ZERO), self.khat_max)
         np.copyto(k1, k0, where=hold)
         self.khat = k1
         return k1

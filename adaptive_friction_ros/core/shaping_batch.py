@@ -15,9 +15,10 @@ from __future__ import annotations
 
 from typing import Sequence
 
+from adaptive_friction_ros.core.batch_scalars import ONE, ZERO
 import numpy as np
 
-__all__ = ['chord', 'chord_per_joint', 'ShapingError', 'SHAPES']
+__all__ = ['chord', 'Chords', 'ShapingError', 'SHAPES']
 
 #: Above this argument the scalar chord takes the difference of values (no expm1).
 _EXPM1_MAX = 700.0
@@ -29,51 +30,68 @@ class ShapingError(ValueError):
     """An unknown shape name."""
 
 
-def _power(k: np.ndarray, mu: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+class _Gains:
+    """A shape's gains and what its formulas take of them: -k, -mu, k mu, mu - 1 (once)."""
+
+    def __init__(self, k: np.ndarray | float, mu: np.ndarray | float) -> None:
+        self.k, self.mu = k, mu
+        self.neg_k, self.neg_mu = -k, -mu
+        self.k_mu, self.mu_less_1 = k * mu, mu - 1.0
+
+
+def _power(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+    k, mu = g.k, g.mu
     lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
     ds = hi - lo
     out = k * lo ** mu * np.expm1(mu * np.log1p(ds / lo)) / ds
-    from_rest = lo == 0.0
+    from_rest = lo == ZERO
     if np.count_nonzero(from_rest):
-        out = np.where(from_rest, k * hi ** (mu - 1.0), out)
-    equal = ds == 0.0
+        out = np.where(from_rest, k * hi ** g.mu_less_1, out)
+    equal = ds == ZERO
     if np.count_nonzero(equal):
         at_zero = np.where(mu == 1.0, k, np.where(mu > 1.0, 0.0, np.inf))
-        out = np.where(equal, np.where(lo == 0.0, at_zero, k * mu * lo ** (mu - 1.0)), out)
+        out = np.where(equal, np.where(lo == 0.0, at_zero, g.k_mu * lo ** g.mu_less_1), out)
     return out
 
 
-def _exponential(k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
-                 s1: np.ndarray) -> np.ndarray:
+def _exponential(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     ds = s1 - s0
-    e0 = np.exp(-mu * s0)
-    out = -k * e0 * np.expm1(-mu * ds) / ds
-    equal = ds == 0.0
+    e0 = np.exp(g.neg_mu * s0)
+    neg_mu_ds = g.neg_mu * ds
+    out = g.neg_k * e0 * np.expm1(neg_mu_ds) / ds
+    equal = ds == ZERO
     if np.count_nonzero(equal):
-        out = np.where(equal, k * mu * e0, out)
-    big = -mu * ds > _EXPM1_MAX
+        out = np.where(equal, g.k_mu * e0, out)
+    big = neg_mu_ds > _EXPM1_MAX
     if np.count_nonzero(big):
-        out = np.where(big, (-k * np.exp(-mu * s1) - -k * e0) / ds, out)
+        out = np.where(big, (g.neg_k * np.exp(g.neg_mu * s1) - g.neg_k * e0) / ds, out)
     return out
 
 
-def _log_sigmoid(k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
-                 s1: np.ndarray) -> np.ndarray:
+def _log_sigmoid(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     ds = s1 - s0
-    q0 = np.exp(-mu * s0)
-    out = -k * np.log1p(q0 * np.expm1(-mu * ds) / (1.0 + q0)) / ds
-    equal = ds == 0.0
+    q0 = np.exp(g.neg_mu * s0)
+    neg_mu_ds = g.neg_mu * ds
+    out = g.neg_k * np.log1p(q0 * np.expm1(neg_mu_ds) / (ONE + q0)) / ds
+    equal = ds == ZERO
     if np.count_nonzero(equal):
-        out = np.where(equal, k * mu * q0 / (1.0 + q0), out)
-    big = -mu * ds > _EXPM1_MAX
+        out = np.where(equal, g.k_mu * q0 / (ONE + q0), out)
+    big = neg_mu_ds > _EXPM1_MAX
     if np.count_nonzero(big):
-        v1 = -k * np.log1p(np.exp(-mu * s1))
-        v0 = -k * np.log1p(q0)
+        v1 = g.neg_k * np.log1p(np.exp(g.neg_mu * s1))
+        v0 = g.neg_k * np.log1p(q0)
         out = np.where(big, (v1 - v0) / ds, out)
     return out
 
 
 _CHORDS = {'power': _power, 'exponential': _exponential, 'log_sigmoid': _log_sigmoid}
+
+
+def _formula(shape: str):
+    try:
+        return _CHORDS[shape]
+    except KeyError:
+        raise ShapingError(f'unknown shape {shape!r}; known: {", ".join(SHAPES)}') from None
 
 
 def chord(shape: str, k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
@@ -85,23 +103,29 @@ def chord(shape: str, k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
     not taken divide by zero (the callers step thousands of times under one errstate; one
     here per call cost the batch engine 3 %).
     """
-    try:
-        fn = _CHORDS[shape]
-    except KeyError:
-        raise ShapingError(f'unknown shape {shape!r}; known: {", ".join(SHAPES)}') from None
-    return fn(k, mu, np.asarray(s0, dtype=float), np.asarray(s1, dtype=float))
+    return _formula(shape)(_Gains(k, mu), np.asarray(s0, dtype=float),
+                           np.asarray(s1, dtype=float))
 
 
-def chord_per_joint(shapes: Sequence[str], k: np.ndarray, mu: np.ndarray, s0: np.ndarray,
-                    s1: np.ndarray) -> np.ndarray:
+class Chords:
     """
-    Return the chord slopes (runs, n) of joint j's ``shapes[j]`` (arrays (runs, n)).
+    The chord slopes of joint j's ``shapes[j]`` with fixed gains ``k``, ``mu`` (runs, n).
 
-    One call over every joint when they share a shape.  Under ``np.errstate(all='ignore')``.
+    For the laws that take a chord at every step: the gains' negations and products are
+    taken once, and joints that share a shape take one call.
     """
-    if len(set(shapes)) == 1:
-        return chord(shapes[0], k, mu, s0, s1)
-    out = np.empty_like(s0)
-    for j, shape in enumerate(shapes):
-        out[:, j] = chord(shape, k[:, j], mu[:, j], s0[:, j], s1[:, j])
-    return out
+
+    def __init__(self, shapes: Sequence[str], k: np.ndarray, mu: np.ndarray) -> None:
+        self.formulas = [_formula(shape) for shape in shapes]
+        self._one_shape = len(set(shapes)) == 1
+        self._gains = [_Gains(k, mu)] if self._one_shape else \
+            [_Gains(k[:, j], mu[:, j]) for j in range(len(self.formulas))]
+
+    def __call__(self, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+        """Return the slopes between speeds ``s0`` and ``s1`` (runs, n), under errstate."""
+        if self._one_shape:
+            return self.formulas[0](self._gains[0], s0, s1)
+        out = np.empty_like(s0)
+        for j, (formula, gains) in enumerate(zip(self.formulas, self._gains)):
+            out[:, j] = formula(gains, s0[:, j], s1[:, j])
+        return out
