@@ -21,6 +21,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
+from adaptive_friction_ros.core.batch_scalars import ONE, scalar, ZERO
 from adaptive_friction_ros.core.shaping_batch import Chords
 import numpy as np
 
@@ -64,7 +65,7 @@ class BatchCoupledLyapunov:
     def restart(self) -> None:
         """Forget the previous sample (not the estimate)."""
         self._x = self._v = None
-        self._s = self._speed = None           # its signs and speeds
+        self._s = self._speed = self._rest = None      # its signs, speeds, joints at rest
 
     def update(self, t: float, dt: float, x: np.ndarray, v: np.ndarray, u: np.ndarray,
                ref=None) -> np.ndarray:
@@ -73,10 +74,13 @@ class BatchCoupledLyapunov:
         x1, v1 = np.array(x, order='F'), np.array(v, order='F')
         self._x, self._v = x1, v1
         s1, speed1 = np.sign(v1), np.abs(v1)
-        s0, speed0 = self._s, self._speed
-        self._s, self._speed = s1, speed1
+        moving = s1 != ZERO
+        rest = ~moving
+        s0, speed0, rest0 = self._s, self._speed, self._rest
+        self._s, self._speed, self._rest = s1, speed1, rest
         if x0 is None or dt <= 0.0:
             return self.khat
+        step = scalar(dt)
         m11, m12, m22, b1, b2 = arm_terms(self.arm, x0[:, 0], x0[:, 1], v0[:, 0], v0[:, 1])
         if self.coupled:
             det = m11 * m22 - m12 * m12
@@ -90,30 +94,34 @@ class BatchCoupledLyapunov:
         np.add(i01 * drive0, i11 * drive1, a0[:, 1])
         inverse_diag = np.empty_like(v1)
         inverse_diag[:, 0], inverse_diag[:, 1] = i00, i11
-        broken = (s0 != s1) & (s0 != 0.0)          # stops or reverses within the step
-        moving = s1 != 0.0
-        s = np.where(moving, s1, np.sign(a0) if self.intent else 0.0)
-        held = broken | (s == 0.0)
+        broken = (s0 != s1) & ~rest0               # stops or reverses within the step
+        if self.intent:               # at rest: the sign of a0
+            s = np.sign(a0)
+            np.copyto(s, s1, where=moving)
+        else:
+            s = s1.copy()
+        held = broken | (s == ZERO)
         if self.hold_at_rest:
-            held |= ~moving
-        sigma = np.fmin(self._chords(speed0, speed1),
-                        (1.0 / inverse_diag) / dt)
-        s = np.where(held, 0.0, s)
+            held |= rest
+        sigma = np.fmin(self._chords(speed0, speed1), (ONE / inverse_diag) / step)
+        np.copyto(s, ZERO, where=held)
         k0 = self.khat
         fhat = s * k0
         predicted = np.empty_like(v1)               # a0 - M^-1 S khat
         np.subtract(a0[:, 0], i00 * fhat[:, 0] + i01 * fhat[:, 1], predicted[:, 0])
         np.subtract(a0[:, 1], i01 * fhat[:, 0] + i11 * fhat[:, 1], predicted[:, 1])
-        speed = np.where(moving, s * (v1 - v0), 0.0)
-        k1 = k0 + sigma * (s * predicted * dt - speed)
-        if self.raise_only:
-            k1 = np.where((k1 < k0) & (s0 == 0.0) & ~moving, k0, k1)
-        k1 = np.minimum(np.maximum(k1, 0.0), self.khat_max)
+        speed = s * (v1 - v0)
+        np.copyto(speed, ZERO, where=rest)
+        k1 = k0 + sigma * (s * predicted * step - speed)
+        if self.raise_only:         # a step stuck from end to end may not lower khat
+            np.copyto(k1, k0, where=(k1 < k0) & rest0 & rest)
+        k1 = np.minimum(np.maximum(k1, ZERO), self.khat_max)
         if np.count_nonzero(broken):   # held too: coupled through M^-1 to such a joint
             held |= broken & (inverse_diag != 0.0)
             held |= broken[:, ::-1] & (i01 != 0.0)[:, None]
-        self.khat = np.where(held, k0, k1)
-        return self.khat
+        np.copyto(k1, k0, where=held)
+        self.khat = k1
+        return k1
 
 
 class BatchComputedTorque:
@@ -143,7 +151,9 @@ class BatchComputedTorque:
         np.add(m12 * t0 + m22 * t1, b2, u[:, 1])
         if self.compensate:
             push = np.sign(tau1) if self.intent else 0.0
-            u = u + khat * np.where(v != 0.0, np.sign(v), push)
+            s = np.sign(v)
+            np.copyto(s, push, where=s == ZERO)
+            u = u + khat * s
         if self._any_limit:
             over = self._has_limit & (np.abs(u) > self.limit)
             if np.count_nonzero(over):

@@ -88,6 +88,7 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
     every = max(1, steps // 20)
     # seconds(k dt_ns) and the step seconds(k dt_ns - (k - 1) dt_ns), the same floats
     times, step_s = t_all.tolist(), seconds(dt_ns)
+    update, compute, advance = estimator.update, controller.compute, plant.step
     with np.errstate(all='ignore'):
         for start in range(0, steps, _BLOCK):
             stop = min(steps, start + _BLOCK)
@@ -98,16 +99,15 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
                 x, v = plant.x, plant.v
                 j = k - start
                 ref = (pos[j], vel[j], acc[j])
-                khat = estimator.update(times[k], step_s if k else 0.0, x, v, plant.u_applied,
-                                        ref)
-                u = controller.compute(x, v, ref, khat)
+                khat = update(times[k], step_s if k else 0.0, x, v, plant.u_applied, ref)
+                u = compute(x, v, ref, khat)
                 rx[k] = x
                 rv[k] = v
                 rk[k] = khat
                 ru[k] = u
                 if varying:
                     kc[k] = plant.true_kc()
-                plant.step(u, dt_ns)
+                advance(u, dt_ns)
                 if progress is not None and (k % every == 0 or k == steps - 1):
                     progress(k + 1, steps)
     return BatchRun(scenarios=scenarios, t=t_all,

@@ -93,8 +93,8 @@ class BatchLyapunov:
 
     def restart(self) -> None:
         """Forget the previous sample (not the estimate): no step from it."""
-        # the sample's velocity and what the next step takes of it: sign, speed, moving
-        self._v = self._s = self._speed = self._moving = None
+        # the sample's velocity and what the next step takes of it: sign, speed, masks
+        self._v = self._s = self._speed = self._moving = self._rest = None
 
     def _step_constants(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Return dt as a 0-d array and the chord's cap mass / dt (kept while dt is)."""
@@ -109,16 +109,16 @@ class BatchLyapunov:
 
         Call it under ``np.errstate(all='ignore')``: the branches not taken divide by zero.
         """
-        v0, s0, speed0, moving0 = self._v, self._s, self._speed, self._moving
+        v0, s0, speed0, moving0, rest0 = self._v, self._s, self._speed, self._moving, self._rest
         v1 = np.array(v, dtype=float)
         s1 = np.sign(v1)
         speed1 = np.abs(v1)
         moving = s1 != ZERO
-        self._v, self._s, self._speed, self._moving = v1, s1, speed1, moving
+        rest = ~moving
+        self._v, self._s, self._speed, self._moving, self._rest = v1, s1, speed1, moving, rest
         if v0 is None or dt <= 0.0:
             return self.khat
         dt_array, cap = self._step_constants(dt)
-        rest = ~moving
         # a joint moving at v0 that stops or reverses by v1: held (s0 != 0 and s0 != s1)
         hold = (s0 != s1) & moving0
         if self.intent:
@@ -135,7 +135,7 @@ class BatchLyapunov:
         # at rest at both ends v1 - v0 = 0: no speed term, as in the scalar law
         k1 = k0 + sigma * ((s * u - k0) * dt_array / self.mass - s * (v1 - v0))
         if self.raise_only:         # a step stuck from end to end may not lower khat
-            np.copyto(k1, k0, where=(k1 < k0) & rest & ~moving0)
+            np.copyto(k1, k0, where=(k1 < k0) & rest & rest0)
         k1 = np.minimum(np.maximum(k1, ZERO), self.khat_max)
         np.copyto(k1, k0, where=hold)
         self.khat = k1

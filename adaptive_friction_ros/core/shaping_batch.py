@@ -46,11 +46,11 @@ def _power(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     out = k * lo ** mu * np.expm1(mu * np.log1p(ds / lo)) / ds
     from_rest = lo == ZERO
     if np.count_nonzero(from_rest):
-        out = np.where(from_rest, k * hi ** g.mu_less_1, out)
+        np.copyto(out, k * hi ** g.mu_less_1, where=from_rest)
     equal = ds == ZERO
     if np.count_nonzero(equal):
         at_zero = np.where(mu == 1.0, k, np.where(mu > 1.0, 0.0, np.inf))
-        out = np.where(equal, np.where(lo == 0.0, at_zero, g.k_mu * lo ** g.mu_less_1), out)
+        np.copyto(out, np.where(lo == 0.0, at_zero, g.k_mu * lo ** g.mu_less_1), where=equal)
     return out
 
 
@@ -61,10 +61,10 @@ def _exponential(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     out = g.neg_k * e0 * np.expm1(neg_mu_ds) / ds
     equal = ds == ZERO
     if np.count_nonzero(equal):
-        out = np.where(equal, g.k_mu * e0, out)
+        np.copyto(out, g.k_mu * e0, where=equal)
     big = neg_mu_ds > _EXPM1_MAX
     if np.count_nonzero(big):
-        out = np.where(big, (g.neg_k * np.exp(g.neg_mu * s1) - g.neg_k * e0) / ds, out)
+        np.copyto(out, (g.neg_k * np.exp(g.neg_mu * s1) - g.neg_k * e0) / ds, where=big)
     return out
 
 
@@ -75,12 +75,12 @@ def _log_sigmoid(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     out = g.neg_k * np.log1p(q0 * np.expm1(neg_mu_ds) / (ONE + q0)) / ds
     equal = ds == ZERO
     if np.count_nonzero(equal):
-        out = np.where(equal, g.k_mu * q0 / (ONE + q0), out)
+        np.copyto(out, g.k_mu * q0 / (ONE + q0), where=equal)
     big = neg_mu_ds > _EXPM1_MAX
     if np.count_nonzero(big):
         v1 = g.neg_k * np.log1p(np.exp(g.neg_mu * s1))
         v0 = g.neg_k * np.log1p(q0)
-        out = np.where(big, (v1 - v0) / ds, out)
+        np.copyto(out, (v1 - v0) / ds, where=big)
     return out
 
 
