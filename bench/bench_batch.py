@@ -4,12 +4,14 @@ Benchmark the vectorised batch engine against separate ``simulate`` calls: fig3a
 
 Runs ``runs`` (default 100 and 1000) settings of fig3a at once with
 :func:`adaptive_friction_ros.batch.engine.run_group` (estimator.k spread over 10..300, the
-scenarios loaded beforehand: in-process engine time only, median of ``repeat``), and the
+scenarios loaded beforehand: in-process engine time only, median of ``repeat``; also the
+least wall and CPU time, the CPU time being the steadier figure on a shared machine), and the
 first ``simulate_runs`` (default 100) of the same settings one ``simulate`` call each.
 Prints one JSON line: per batch size the wall time and per-run cost, the simulate total and
 per-run cost, the speed-up per run, and the largest difference between the two on the
 compared runs (khat, x, v, u); then the arm: ``arm_runs`` (default 100) fig5 settings
-(estimator.k of joint 1 spread over 10..300) batched, against one ``simulate`` call.
+(estimator.k of joint 1 spread over 10..300) batched (``repeat`` times), against one
+``simulate`` call.
 Timing only; the tests never assert on these numbers.
 """
 
@@ -37,13 +39,25 @@ def settings(runs: int) -> list:
             for k in np.linspace(10.0, 300.0, runs).tolist()]
 
 
+def timed(scenarios: list, repeat: int) -> tuple[object, list[float], list[float]]:
+    """Run the group ``repeat`` times; return (the last BatchRun, wall times, CPU times)."""
+    wall, cpu = [], []
+    for _ in range(repeat):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        out = run_group(scenarios)
+        cpu.append(time.process_time() - start_cpu)
+        wall.append(time.perf_counter() - start)
+    return out, wall, cpu
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the measurements and print the JSON object."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--runs', default='100,1000', help='batch sizes, comma separated')
     parser.add_argument('--simulate-runs', type=int, default=100,
                         help='separate simulate calls to compare with')
-    parser.add_argument('--repeat', type=int, default=3, help='batch runs per size (median)')
+    parser.add_argument('--repeat', type=int, default=3,
+                        help='batch runs per size and of the arm (median, least)')
     parser.add_argument('--arm-runs', type=int, default=100,
                         help='fig5 runs batched at once (0: skip the arm)')
     ns = parser.parse_args(argv)
@@ -52,14 +66,11 @@ def main(argv: list[str] | None = None) -> int:
     batch100 = None
     for runs in [int(r) for r in ns.runs.split(',')]:
         scenarios = settings(runs)
-        samples = []
-        for _ in range(ns.repeat):
-            start = time.perf_counter()
-            out = run_group(scenarios)
-            samples.append(time.perf_counter() - start)
+        out, samples, cpu = timed(scenarios, ns.repeat)
         wall = statistics.median(samples)
         result[f'batch_{runs}_wall_s'] = round(wall, 4)
         result[f'batch_{runs}_wall_min_s'] = round(min(samples), 4)
+        result[f'batch_{runs}_cpu_min_s'] = round(min(cpu), 4)
         result[f'batch_{runs}_per_run_ms'] = round(1e3 * wall / runs, 4)
         if batch100 is None:
             batch100 = (scenarios, out)
@@ -82,13 +93,14 @@ def main(argv: list[str] | None = None) -> int:
     if ns.arm_runs:
         arm = [load_scenario('fig5', [f'estimator.k=[{k!r}, 100.0]'])
                for k in np.linspace(10.0, 300.0, ns.arm_runs).tolist()]
-        start = time.perf_counter()
-        out = run_group(arm)
-        wall = time.perf_counter() - start
+        out, samples, cpu = timed(arm, ns.repeat)
+        wall = statistics.median(samples)
         start = time.perf_counter()
         trace = simulate(arm[0])
         one = time.perf_counter() - start
         result[f'arm_batch_{ns.arm_runs}_wall_s'] = round(wall, 4)
+        result[f'arm_batch_{ns.arm_runs}_wall_min_s'] = round(min(samples), 4)
+        result[f'arm_batch_{ns.arm_runs}_cpu_min_s'] = round(min(cpu), 4)
         result['arm_batch_per_run_ms'] = round(1e3 * wall / ns.arm_runs, 2)
         result['arm_simulate_one_run_ms'] = round(1e3 * one, 2)
         result['arm_max_abs_difference'] = max(

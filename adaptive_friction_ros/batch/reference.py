@@ -45,7 +45,10 @@ class BatchReference:
         for j, shape in enumerate(self.shapes):
             a, p, c = self.amplitude[:, j], self.period[:, j], self.offset[:, j]
             if shape == 'square':
-                phase = np.mod(tt / p, 1.0)
+                # (t / p) % 1.0 of the scalar sample, exactly: t / p >= 0, whose fractional
+                # part is a float; np.mod took most of the block's time
+                cycles = tt / p
+                phase = cycles - np.floor(cycles)
                 pos[:, :, j] = c + np.where(phase < 0.5, a, -a)
             elif shape == 'sine':
                 w = 2.0 * math.pi / p
