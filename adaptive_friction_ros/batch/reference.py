@@ -38,13 +38,17 @@ class BatchReference:
         """Return (positions, velocities, accelerations), each (K, runs, n), at times ``t``."""
         runs, n = self.amplitude.shape
         tt = np.asarray(t, dtype=float)[:, None]
-        pos = np.zeros((tt.shape[0], runs, n))
+        # joint-major (each joint's (K, runs) contiguous): the layout of the plant's states
+        pos = np.zeros((tt.shape[0], n, runs)).transpose(0, 2, 1)
         vel = np.zeros_like(pos)
         acc = np.zeros_like(pos)
         for j, shape in enumerate(self.shapes):
             a, p, c = self.amplitude[:, j], self.period[:, j], self.offset[:, j]
             if shape == 'square':
-                phase = np.mod(tt / p, 1.0)
+                # (t / p) % 1.0 of the scalar sample, exactly: t / p >= 0, whose fractional
+                # part is a float; np.mod took most of the block's time
+                cycles = tt / p
+                phase = cycles - np.floor(cycles)
                 pos[:, :, j] = c + np.where(phase < 0.5, a, -a)
             elif shape == 'sine':
                 w = 2.0 * math.pi / p
