@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import time
 
+from adaptive_friction_ros.core.cdr_writer import JointStateWriter
 from adaptive_friction_ros.core.timebase import period_ns
 from adaptive_friction_ros.core.topics import (CLOCK, EFFORT_COMMANDS, FRICTION_TRUTH,
                                                JOINT_STATES)
@@ -75,7 +76,7 @@ class PlantNode(LoopNode):
         self._command_ns: int | None = None
         self.timed_out = False
         self.watchdog_trips = 0
-        self._state = JointState(name=self.joints)
+        self._state = JointStateWriter(self.joints)   # serialized once, values per step
         lockstep = self.mode == 'lockstep'
         pub_qos = publisher_qos(self.mode)
         self.state_writer = self.create_writer(JointState, JOINT_STATES, pub_qos)
@@ -223,17 +224,15 @@ class PlantNode(LoopNode):
 
     def _publish(self) -> None:
         plant = self.plant
-        stamp = ns_to_stamp(self.epoch_ns + plant.t_ns)
-        msg = self._state
-        msg.header.stamp = stamp
+        stamp_ns = self.epoch_ns + plant.t_ns
         if self.sensor is None:
-            msg.position, msg.velocity, msg.effort = plant.x, plant.v, plant.u_applied
+            sample = plant.x, plant.v, plant.u_applied
         else:   # one sample per state, as SensedPlant takes it offline
-            msg.position, msg.velocity, msg.effort = self.sensor.measure(
-                plant.t_ns, plant.x, plant.v, plant.u_applied)
-        self.state_writer.publish(msg)  # first: the estimator -> controller chain is longest
+            sample = self.sensor.measure(plant.t_ns, plant.x, plant.v, plant.u_applied)
+        # first: the estimator -> controller chain is longest
+        self.state_writer.publish(self._state.pack(stamp_ns, *sample))
         if self.clock_writer is not None:
-            self.clock_writer.publish(Clock(clock=stamp))
+            self.clock_writer.publish(Clock(clock=ns_to_stamp(stamp_ns)))
         self.truth_writer.publish_values(self.order.graph_values(plant.true_kc()))
 
 

@@ -17,17 +17,18 @@ from __future__ import annotations
 
 import time
 
+from adaptive_friction_ros.core.cdr_writer import JointTrajectoryWriter
 from adaptive_friction_ros.core.references import make_reference
 from adaptive_friction_ros.core.timebase import period_ns, seconds
 from adaptive_friction_ros.core.topics import CLOCK, JOINT_STATES, REFERENCE
 from adaptive_friction_ros.ros.loop_node import LoopNode
 from adaptive_friction_ros.ros.loop_start import LoopStart
-from adaptive_friction_ros.ros.messages import JointOrder, ns_to_stamp, stamp_to_ns
+from adaptive_friction_ros.ros.messages import JointOrder, stamp_to_ns
 from adaptive_friction_ros.ros.qos import clock_qos, publisher_qos, stream_qos
 from adaptive_friction_ros.ros.runner import run_node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
 
 class ReferenceNode(LoopNode):
@@ -40,8 +41,7 @@ class ReferenceNode(LoopNode):
         super().__init__('reference')
         values = self.parameters.values
         self.writer = self.create_writer(JointTrajectory, REFERENCE, publisher_qos(self.mode))
-        self._msg = JointTrajectory(joint_names=list(values['joints']),
-                                    points=[JointTrajectoryPoint()])
+        self._msg = JointTrajectoryWriter(values['joints'])  # serialized once, values per step
         self.joints = JointOrder(values['joints'])
         if self.mode == 'lockstep':
             self.create_subscription(Clock, CLOCK, self._on_clock, clock_qos())
@@ -92,11 +92,7 @@ class ReferenceNode(LoopNode):
         start = time.perf_counter_ns()
         self.begin_cycle()
         pos, vel, acc = self.reference.sample(t)
-        msg = self._msg
-        msg.header.stamp = ns_to_stamp(stamp_ns)
-        point = msg.points[0]
-        point.positions, point.velocities, point.accelerations = pos, vel, acc
-        self.writer.publish(msg)
+        self.writer.publish(self._msg.pack(stamp_ns, pos, vel, acc))
         self.diagnostics.cost(start)
 
 

@@ -3,17 +3,18 @@ Publishers that count what they send and never send a non-finite number.
 
 A node publishes through these wrappers (composition, no patched ``publish``): the counts
 feed the "sent on exit" log line (the recorder tests compare it with the bag) and
-/diagnostics; :class:`ArrayWriter` reuses one preallocated Float64MultiArray and refuses a
-command or estimate with a NaN or an infinity (counted as ``refused``), so no node ever
-publishes one.
+/diagnostics; :class:`ArrayWriter` packs the values into one preallocated serialized
+Float64MultiArray (:mod:`~adaptive_friction_ros.core.cdr_writer`: rclpy's conversion of a
+message object costs more than the publish's own work) and refuses a command or estimate
+with a NaN or an infinity (counted as ``refused``), so no node ever publishes one.
 """
 
 from __future__ import annotations
 
 from typing import Any, Sequence
 
+from adaptive_friction_ros.core.cdr_writer import Float64MultiArrayWriter
 from adaptive_friction_ros.ros.messages import finite
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 __all__ = ['Writer', 'ArrayWriter']
 
@@ -31,7 +32,7 @@ class Writer:
         return self.publisher.topic_name
 
     def publish(self, msg: Any) -> None:
-        """Publish ``msg`` and count it."""
+        """Publish ``msg`` (a message, or its serialized bytes) and count it."""
         self.publisher.publish(msg)
         self.sent += 1
 
@@ -45,8 +46,7 @@ class ArrayWriter(Writer):
 
     def __init__(self, publisher: Any, n: int) -> None:
         super().__init__(publisher)
-        self.msg = Float64MultiArray()
-        self.msg.layout.dim = [MultiArrayDimension(label='joints', size=n, stride=n)]
+        self._cdr = Float64MultiArrayWriter(n, 'joints')
         self.n = n
         self.refused = 0
 
@@ -55,6 +55,5 @@ class ArrayWriter(Writer):
         if len(values) != self.n or not finite(values):
             self.refused += 1
             return False
-        self.msg.data = [float(v) for v in values]
-        self.publish(self.msg)
+        self.publish(self._cdr.pack(values))
         return True

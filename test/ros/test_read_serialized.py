@@ -105,3 +105,25 @@ def test_the_view_keeps_nan_and_infinity_for_the_checks_to_reject():
     assert math.isnan(view.data[0]) and view.data[1] == math.inf
     with pytest.raises(InputRejected, match='non_finite'):
         read_array(view, 2)
+
+
+@settings(max_examples=60, deadline=None)
+@given(names=joint_names, stamp=st.integers(0, 2**40), data=st.data())
+def test_rclpy_reads_what_the_writers_write(names, stamp, data):
+    from adaptive_friction_ros.core.cdr_writer import (Float64MultiArrayWriter,
+                                                       JointStateWriter, JointTrajectoryWriter)
+    n = len(names)
+    rows = [data.draw(st.lists(floats, min_size=n, max_size=n)) for _ in range(3)]
+    sec, nanosec = divmod(stamp, 1_000_000_000)
+    js = deserialize_message(JointStateWriter(names).pack(stamp, *rows), JointState)
+    assert list(js.name) == names and (js.header.stamp.sec, js.header.stamp.nanosec) == (
+        sec, nanosec) and js.header.frame_id == ''
+    assert repr(list(js.position)) == repr(rows[0]) and repr(list(js.effort)) == repr(rows[2])
+    tr = deserialize_message(JointTrajectoryWriter(names).pack(stamp, *rows), JointTrajectory)
+    assert list(tr.joint_names) == names and len(tr.points) == 1
+    point = tr.points[0]
+    assert repr(list(point.velocities)) == repr(rows[1]) and list(point.effort) == []
+    assert repr(list(point.accelerations)) == repr(rows[2])
+    fa = deserialize_message(Float64MultiArrayWriter(n).pack(rows[0]), Float64MultiArray)
+    assert [(d.label, d.size, d.stride) for d in fa.layout.dim] == [('joints', n, n)]
+    assert repr(list(fa.data)) == repr(rows[0])

@@ -1,0 +1,143 @@
+"""
+The loop's output messages serialized straight to CDR bytes, from a template.
+
+Publishing an rclpy message converts it field by field first (the C conversion reads every
+Python attribute of the message, its Header and each trajectory point): a JointTrajectory
+publish took 52-66 us here against 19-30 us for the same bytes.  The nodes publish
+messages whose layout is fixed once their joints are (the names, the array lengths, an
+empty frame id), so each writer lays its message out once and packs only the stamp and the
+values into that template per publish.  Little-endian plain CDR, what Fast DDS writes on
+x86 and what :mod:`.cdr` reads (the layout rules are in its docstring); padding is zero.
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import Sequence
+
+__all__ = ['JointStateWriter', 'JointTrajectoryWriter', 'Float64MultiArrayWriter']
+
+_TIME = struct.Struct('<iI')
+
+
+class _Layout:
+    """A payload being laid out: the encapsulation header, then fields with alignment."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(b'\x00\x01\x00\x00')
+
+    def align(self, size: int) -> None:
+        self.buf += bytes(-(len(self.buf) - 4) % size)
+
+    def uint32(self, value: int) -> None:
+        self.align(4)
+        self.buf += struct.pack('<I', value)
+
+    def string(self, text: str) -> None:
+        data = text.encode('utf-8')
+        self.uint32(len(data) + 1)
+        self.buf += data + b'\x00'
+
+    def stamp(self) -> int:
+        """Reserve a Time (or a Duration); return its offset."""
+        self.align(4)
+        at = len(self.buf)
+        self.buf += bytes(8)
+        return at
+
+    def doubles(self, n: int) -> int:
+        """Reserve a float64 sequence of ``n``; return the offset of its first value."""
+        self.uint32(n)
+        if n:
+            self.align(8)
+        at = len(self.buf)
+        self.buf += bytes(8 * n)
+        return at
+
+    def header(self) -> int:
+        """Lay out a Header with an empty frame id; return the stamp's offset."""
+        at = self.stamp()
+        self.string('')
+        return at
+
+
+class _Writer:
+    """A template and where its stamp and its float64 arrays of ``n`` go."""
+
+    def __init__(self, layout: _Layout, stamp_at: int | None, arrays: Sequence[int],
+                 n: int) -> None:
+        self.template = layout.buf
+        self.stamp_at = stamp_at
+        self.arrays = tuple(arrays)
+        self.n = n
+        self.values = struct.Struct(f'<{n}d')
+
+    def _pack(self, stamp_ns: int | None, *arrays: Sequence[float]) -> bytes:
+        buf = self.template
+        if self.stamp_at is not None:
+            _TIME.pack_into(buf, self.stamp_at, *divmod(stamp_ns, 1_000_000_000))
+        for at, values in zip(self.arrays, arrays):
+            self.values.pack_into(buf, at, *values)
+        return bytes(buf)
+
+
+class JointStateWriter(_Writer):
+    """sensor_msgs/JointState of ``names``: ``pack(stamp_ns, position, velocity, effort)``."""
+
+    def __init__(self, names: Sequence[str]) -> None:
+        layout = _Layout()
+        stamp_at = layout.header()
+        layout.uint32(len(names))
+        for name in names:
+            layout.string(name)
+        n = len(names)
+        super().__init__(layout, stamp_at, [layout.doubles(n) for _ in range(3)], n)
+
+    def pack(self, stamp_ns: int, position: Sequence[float], velocity: Sequence[float],
+             effort: Sequence[float]) -> bytes:
+        """Return the serialized message (each array has one value per name)."""
+        return self._pack(stamp_ns, position, velocity, effort)
+
+
+class JointTrajectoryWriter(_Writer):
+    """
+    trajectory_msgs/JointTrajectory of ``names`` with one point.
+
+    ``pack(stamp_ns, positions, velocities, accelerations)``; the point has no efforts and
+    ``time_from_start`` 0, as the reference node publishes it.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        layout = _Layout()
+        stamp_at = layout.header()
+        layout.uint32(len(names))
+        for name in names:
+            layout.string(name)
+        layout.uint32(1)                       # one point
+        n = len(names)
+        arrays = [layout.doubles(n) for _ in range(3)]
+        layout.doubles(0)                      # effort
+        layout.stamp()                         # time_from_start
+        super().__init__(layout, stamp_at, arrays, n)
+
+    def pack(self, stamp_ns: int, positions: Sequence[float], velocities: Sequence[float],
+             accelerations: Sequence[float]) -> bytes:
+        """Return the serialized message (each array has one value per name)."""
+        return self._pack(stamp_ns, positions, velocities, accelerations)
+
+
+class Float64MultiArrayWriter(_Writer):
+    """std_msgs/Float64MultiArray of ``n`` values, one dimension ``label`` of size ``n``."""
+
+    def __init__(self, n: int, label: str = 'joints') -> None:
+        layout = _Layout()
+        layout.uint32(1)                       # one dimension
+        layout.string(label)
+        layout.uint32(n)                       # size
+        layout.uint32(n)                       # stride
+        layout.uint32(0)                       # data_offset
+        super().__init__(layout, None, [layout.doubles(n)], n)
+
+    def pack(self, values: Sequence[float]) -> bytes:
+        """Return the serialized message (``n`` values)."""
+        return self._pack(None, values)

@@ -1,0 +1,91 @@
+"""
+The CDR writers against an independent serializer: byte for byte what rosbags writes.
+
+rosbags' Jazzy type store pads with zeros, as the templates do, so the serialized bytes of
+the same message must be identical, for random names (UTF-8 of several lengths, which move
+every later field across alignment boundaries), joint counts 0-4, stamps and values (NaN
+and infinities included: the writers do not judge values, the ArrayWriter above them does).
+A template packed twice gives the second message, not a mix.  rclpy's deserialiser reads
+them in test/ros/test_read_serialized.py.
+"""
+
+from __future__ import annotations
+
+from adaptive_friction_ros.bag.types import typestore
+from adaptive_friction_ros.core import cdr
+from adaptive_friction_ros.core.cdr_writer import (Float64MultiArrayWriter, JointStateWriter,
+                                                   JointTrajectoryWriter)
+from hypothesis import given, settings, strategies as st
+import numpy as np
+
+TS = typestore()
+T = TS.types
+floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+def header(stamp_ns: int):
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+        sec=sec, nanosec=nanosec), frame_id='')
+
+
+def rosbags(msg, name: str) -> bytes:
+    return bytes(TS.serialize_cdr(msg, name))
+
+
+def arr(values) -> np.ndarray:
+    return np.array(values, dtype=np.float64)
+
+
+joints_and_values = st.integers(0, 4).flatmap(lambda n: st.tuples(
+    st.lists(st.text(max_size=7), min_size=n, max_size=n),
+    st.lists(st.tuples(floats, floats, floats), min_size=n, max_size=n)))
+stamps = st.integers(0, (2**31 - 1) * 1_000_000_000 + 999_999_999)
+
+
+@settings(max_examples=120, deadline=None)
+@given(jv=joints_and_values, stamp=stamps)
+def test_joint_state_is_what_rosbags_writes(jv, stamp):
+    names, rows = jv
+    pos, vel, eff = ([r[i] for r in rows] for i in range(3))
+    want = rosbags(T['sensor_msgs/msg/JointState'](
+        header=header(stamp), name=names, position=arr(pos), velocity=arr(vel),
+        effort=arr(eff)), 'sensor_msgs/msg/JointState')
+    assert JointStateWriter(names).pack(stamp, pos, vel, eff) == want
+
+
+@settings(max_examples=120, deadline=None)
+@given(jv=joints_and_values, stamp=stamps)
+def test_joint_trajectory_is_what_rosbags_writes(jv, stamp):
+    names, rows = jv
+    pos, vel, acc = ([r[i] for r in rows] for i in range(3))
+    point = T['trajectory_msgs/msg/JointTrajectoryPoint'](
+        positions=arr(pos), velocities=arr(vel), accelerations=arr(acc), effort=arr([]),
+        time_from_start=T['builtin_interfaces/msg/Duration'](sec=0, nanosec=0))
+    want = rosbags(T['trajectory_msgs/msg/JointTrajectory'](
+        header=header(stamp), joint_names=names, points=[point]),
+        'trajectory_msgs/msg/JointTrajectory')
+    assert JointTrajectoryWriter(names).pack(stamp, pos, vel, acc) == want
+
+
+@settings(max_examples=80, deadline=None)
+@given(values=st.lists(floats, max_size=5), label=st.sampled_from(['joints', '', 'rows']))
+def test_float64_multi_array_is_what_rosbags_writes(values, label):
+    n = len(values)
+    layout = T['std_msgs/msg/MultiArrayLayout'](
+        dim=[T['std_msgs/msg/MultiArrayDimension'](label=label, size=n, stride=n)],
+        data_offset=0)
+    want = rosbags(T['std_msgs/msg/Float64MultiArray'](layout=layout, data=arr(values)),
+                   'std_msgs/msg/Float64MultiArray')
+    assert Float64MultiArrayWriter(n, label).pack(values) == want
+
+
+def test_a_template_packed_again_holds_only_the_new_message():
+    writer = JointStateWriter(['a', 'b'])
+    writer.pack(5_000_000_123, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0])
+    view = cdr.read_joint_state(writer.pack(7_000_000_009, [-1.0, -2.0], [0.5, 0.25],
+                                            [9.0, 8.0]))
+    assert (view.header.stamp.sec, view.header.stamp.nanosec) == (7, 9)
+    assert view.name == ['a', 'b']
+    assert view.position == (-1.0, -2.0) and view.velocity == (0.5, 0.25)
+    assert view.effort == (9.0, 8.0)
