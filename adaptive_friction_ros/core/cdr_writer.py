@@ -38,6 +38,11 @@ class _Layout:
         self.uint32(len(data) + 1)
         self.buf += data + b'\x00'
 
+    def strings(self, texts: Sequence[str]) -> None:
+        self.uint32(len(texts))
+        for text in texts:
+            self.string(text)
+
     def stamp(self) -> int:
         """Reserve a Time (or a Duration); return its offset."""
         self.align(4)
@@ -87,9 +92,7 @@ class JointStateWriter(_Writer):
     def __init__(self, names: Sequence[str]) -> None:
         layout = _Layout()
         stamp_at = layout.header()
-        layout.uint32(len(names))
-        for name in names:
-            layout.string(name)
+        layout.strings(names)
         n = len(names)
         super().__init__(layout, stamp_at, [layout.doubles(n) for _ in range(3)], n)
 
@@ -110,9 +113,7 @@ class JointTrajectoryWriter(_Writer):
     def __init__(self, names: Sequence[str]) -> None:
         layout = _Layout()
         stamp_at = layout.header()
-        layout.uint32(len(names))
-        for name in names:
-            layout.string(name)
+        layout.strings(names)
         layout.uint32(1)                       # one point
         n = len(names)
         arrays = [layout.doubles(n) for _ in range(3)]
