@@ -46,16 +46,14 @@ class ArmMidpoint:
         self.arm = tuple(np.ascontiguousarray(np.broadcast_to(np.asarray(c, dtype=float),
                                                               (runs,))) for c in arm)
         self.friction = friction
-        # F = sgn(w) kc: the same while no joint changes sign
-        self._fixed_friction = friction.constant and not (
-            friction._has_viscous or friction._has_excess)
         self._h = self._step = self._half = None      # h and h / 2 as 0-d arrays (cheaper)
 
     def modes(self, w: np.ndarray, t: float) -> Modes:
         """Return the :data:`Modes` of the velocities ``w`` (at rest: static levels at t)."""
         signs = np.sign(w)
         fr = self.friction
-        kin = fr.kinetic(signs, w, fr.kc) if self._fixed_friction else None
+        # sgn(w) kc is the same while no joint changes sign: kept for the substeps
+        kin = fr.kinetic(signs, w, fr.kc) if fr.sign_only else None
         kin = None if kin is None else (kin[0], kin[1])
         if np.count_nonzero(signs) == signs.size:
             return signs, kin, None

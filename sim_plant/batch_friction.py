@@ -52,6 +52,9 @@ class BatchFriction:
         self.period = np.asarray(position_period, dtype=float)[None, :]
         self.depends_on_position = law == 'position_periodic'
         self.constant = law == 'constant'
+        #: kinetic friction is sgn(v) kc with a constant kc (no viscous, no Stribeck term):
+        #: fixed while no joint changes sign
+        self.sign_only = self.constant and not (self._has_viscous or self._has_excess)
 
     def level(self, t: np.ndarray | float, x: np.ndarray) -> np.ndarray:
         """Return kc (n, runs) at times ``t`` (s, scalar or (runs,)) and positions ``x``."""
