@@ -76,7 +76,8 @@ class PlantNode(LoopNode):
         self._command_ns: int | None = None
         self.timed_out = False
         self.watchdog_trips = 0
-        self._state = JointStateWriter(self.joints)   # serialized once, values per step
+        # laid out once; each state packs its stamp and values into it
+        self._state_serializer = JointStateWriter(self.joints)
         lockstep = self.mode == 'lockstep'
         pub_qos = publisher_qos(self.mode)
         self.state_writer = self.create_writer(JointState, JOINT_STATES, pub_qos)
@@ -230,7 +231,7 @@ class PlantNode(LoopNode):
         else:   # one sample per state, as SensedPlant takes it offline
             sample = self.sensor.measure(plant.t_ns, plant.x, plant.v, plant.u_applied)
         # first: the estimator -> controller chain is longest
-        self.state_writer.publish(self._state.pack(stamp_ns, *sample))
+        self.state_writer.publish(self._state_serializer.pack(stamp_ns, *sample))
         if self.clock_writer is not None:
             self.clock_writer.publish(Clock(clock=ns_to_stamp(stamp_ns)))
         self.truth_writer.publish_values(self.order.graph_values(plant.true_kc()))

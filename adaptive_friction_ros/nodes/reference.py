@@ -41,7 +41,8 @@ class ReferenceNode(LoopNode):
         super().__init__('reference')
         values = self.parameters.values
         self.writer = self.create_writer(JointTrajectory, REFERENCE, publisher_qos(self.mode))
-        self._msg = JointTrajectoryWriter(values['joints'])  # serialized once, values per step
+        # laid out once; each sample packs its stamp and values into it
+        self._serializer = JointTrajectoryWriter(values['joints'])
         self.joints = JointOrder(values['joints'])
         if self.mode == 'lockstep':
             self.create_subscription(Clock, CLOCK, self._on_clock, clock_qos())
@@ -92,7 +93,7 @@ class ReferenceNode(LoopNode):
         start = time.perf_counter_ns()
         self.begin_cycle()
         pos, vel, acc = self.reference.sample(t)
-        self.writer.publish(self._msg.pack(stamp_ns, pos, vel, acc))
+        self.writer.publish(self._serializer.pack(stamp_ns, pos, vel, acc))
         self.diagnostics.cost(start)
 
 
