@@ -30,13 +30,13 @@ from __future__ import annotations
 
 import time
 
-from adaptive_friction_ros.core.cdr_writer import JointStateWriter
+from adaptive_friction_ros.core.cdr_writer import ClockWriter, JointStateWriter
 from adaptive_friction_ros.core.timebase import period_ns
 from adaptive_friction_ros.core.topics import (CLOCK, EFFORT_COMMANDS, FRICTION_TRUTH,
                                                JOINT_STATES)
 from adaptive_friction_ros.ros.diagnostics import STALE
 from adaptive_friction_ros.ros.loop_node import LoopNode
-from adaptive_friction_ros.ros.messages import ns_to_stamp, read_array
+from adaptive_friction_ros.ros.messages import read_array
 from adaptive_friction_ros.ros.qos import clock_qos, latest_qos, publisher_qos
 from adaptive_friction_ros.ros.runner import run_node
 from rclpy.clock import Clock as RosClock, ClockType
@@ -78,6 +78,7 @@ class PlantNode(LoopNode):
         self.watchdog_trips = 0
         # laid out once; each state packs its stamp and values into it
         self._state_serializer = JointStateWriter(self.joints)
+        self._clock_serializer = ClockWriter()
         lockstep = self.mode == 'lockstep'
         pub_qos = publisher_qos(self.mode)
         self.state_writer = self.create_writer(JointState, JOINT_STATES, pub_qos)
@@ -233,7 +234,7 @@ class PlantNode(LoopNode):
         # first: the estimator -> controller chain is longest
         self.state_writer.publish(self._state_serializer.pack(stamp_ns, *sample))
         if self.clock_writer is not None:
-            self.clock_writer.publish(Clock(clock=ns_to_stamp(stamp_ns)))
+            self.clock_writer.publish(self._clock_serializer.pack(stamp_ns))
         self.truth_writer.publish_values(self.order.graph_values(plant.true_kc()))
 
 

@@ -9,7 +9,8 @@ subscribe raw and read those fields here, in about 5 us: :func:`read_joint_state
 :func:`read_joint_trajectory` and :func:`read_float64_multi_array` return light views with
 the attribute names of the rclpy messages (``msg.header.stamp.sec``, ``msg.name``,
 ``msg.points[0].positions``, ``msg.layout.dim``, ``msg.data``), so the same input checks
-run on either.
+run on either.  :func:`read_clock` reads lockstep's ``/clock`` (``msg.clock``), which
+every sim-time node takes once a step.
 
 The format is plain CDR (XCDR1), what every ROS 2 middleware writes: a 4-byte
 encapsulation header (``00 01`` little-endian, ``00 00`` big-endian, then two option
@@ -25,8 +26,8 @@ from __future__ import annotations
 
 import struct
 
-__all__ = ['CdrError', 'read_joint_state', 'read_joint_trajectory',
-           'read_float64_multi_array', 'Stamp', 'Header', 'JointStateView',
+__all__ = ['CdrError', 'read_clock', 'read_joint_state', 'read_joint_trajectory',
+           'read_float64_multi_array', 'ClockView', 'Stamp', 'Header', 'JointStateView',
            'TrajectoryPointView', 'JointTrajectoryView', 'DimensionView', 'LayoutView',
            'Float64MultiArrayView']
 
@@ -58,6 +59,12 @@ class Header:
 
     def __init__(self, stamp: Stamp, frame_id: str) -> None:
         self.stamp, self.frame_id = stamp, frame_id
+
+
+class ClockView:
+    """rosgraph_msgs/Clock: ``clock`` (a Stamp)."""
+
+    __slots__ = ('clock',)
 
 
 class JointStateView:
@@ -150,6 +157,18 @@ def _header(data: bytes, time: struct.Struct, u32: struct.Struct) -> tuple[Heade
     sec, nanosec = time.unpack_from(data, 4)
     frame_id, pos = _string(data, 12, u32)
     return Header(Stamp(sec, nanosec), frame_id), pos
+
+
+def read_clock(data: bytes) -> ClockView:
+    """Return a rosgraph_msgs/Clock read from its CDR bytes (raise CdrError)."""
+    _, _, time, _ = _begin(data)
+    try:
+        sec, nanosec = time.unpack_from(data, 4)
+    except struct.error as exc:
+        raise CdrError(f'payload of {len(data)} bytes cut short ({exc})') from None
+    msg = ClockView()
+    msg.clock = Stamp(sec, nanosec)
+    return msg
 
 
 def read_joint_state(data: bytes) -> JointStateView:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import struct
 from typing import Sequence
 
-__all__ = ['JointStateWriter', 'JointTrajectoryWriter', 'Float64MultiArrayWriter']
+__all__ = ['ClockWriter', 'JointStateWriter', 'JointTrajectoryWriter', 'Float64MultiArrayWriter']
 
 _TIME = struct.Struct('<iI')
 
@@ -84,6 +84,18 @@ class _Writer:
         for at, values in zip(self.arrays, arrays):
             self.values.pack_into(buf, at, *values)
         return bytes(buf)
+
+
+class ClockWriter(_Writer):
+    """rosgraph_msgs/Clock: ``pack(stamp_ns)``."""
+
+    def __init__(self) -> None:
+        layout = _Layout()
+        super().__init__(layout, layout.stamp(), [], 0)
+
+    def pack(self, stamp_ns: int) -> bytes:
+        """Return the serialized message of time ``stamp_ns`` (ns)."""
+        return self._pack(stamp_ns)
 
 
 class JointStateWriter(_Writer):

@@ -13,6 +13,7 @@ All speeds are magnitudes |v| >= 0 in m/s (rad/s for a revolute joint).
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 __all__ = ['Shaping', 'PowerShaping', 'ExponentialShaping', 'LogSigmoidShaping',
            'make_shaping', 'SHAPES']
@@ -44,6 +45,16 @@ class Shaping:
         Computed without cancellation, so the chord stays accurate for tiny speed changes.
         """
         raise NotImplementedError
+
+    def chord_function(self) -> Callable[[float, float], float]:
+        """
+        Return ``chord`` as a plain function of (s0, s1), for the per-step fast loops.
+
+        The same float operations in the same order, so the same bits; a shape may bind
+        its constants in a closure (a method call and its attribute reads cost about as
+        much as the arithmetic).  Default: the bound method.
+        """
+        return self.chord
 
     def __repr__(self) -> str:
         return f'{type(self).__name__}(k={self.k:g}, mu={self.mu:g})'
@@ -81,7 +92,10 @@ class PowerShaping(Shaping):
             return self.slope(s0)
         if s0 == 0.0:
             return self.k * s1 ** (self.mu - 1.0)
-        return self.k * s0 ** self.mu * math.expm1(self.mu * math.log1p(ds / s0)) / ds
+        growth = self.mu * math.log1p(ds / s0)     # ln (s1 / s0)^mu
+        if growth > _EXPM1_MAX:   # s1 dwarfs s0: no cancellation to avoid
+            return (self.value(s1) - self.value(s0)) / ds
+        return self.k * s0 ** self.mu * math.expm1(growth) / ds
 
 
 class ExponentialShaping(Shaping):
@@ -106,6 +120,21 @@ class ExponentialShaping(Shaping):
         if -self.mu * ds > _EXPM1_MAX:   # a large slow-down: no cancellation to avoid
             return (self.value(s1) - self.value(s0)) / ds
         return -self.k * math.exp(-self.mu * s0) * math.expm1(-self.mu * ds) / ds
+
+    def chord_function(self) -> Callable[[float, float], float]:  # noqa: D102
+        # -k and -mu are the negations the expressions above apply first (exact), k mu
+        # the product the slope forms first, left to right
+        nk, nmu, kmu = -self.k, -self.mu, self.k * self.mu
+        exp, expm1 = math.exp, math.expm1
+
+        def chord(s0: float, s1: float) -> float:
+            ds = s1 - s0
+            if ds == 0.0:
+                return kmu * exp(nmu * s0)
+            if nmu * ds > _EXPM1_MAX:
+                return (nk * exp(nmu * s1) - nk * exp(nmu * s0)) / ds
+            return nk * exp(nmu * s0) * expm1(nmu * ds) / ds
+        return chord
 
 
 class LogSigmoidShaping(Shaping):

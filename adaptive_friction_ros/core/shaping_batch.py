@@ -43,7 +43,11 @@ def _power(g: _Gains, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
     k, mu = g.k, g.mu
     lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
     ds = hi - lo
-    out = k * lo ** mu * np.expm1(mu * np.log1p(ds / lo)) / ds
+    growth = mu * np.log1p(ds / lo)
+    out = k * lo ** mu * np.expm1(growth) / ds
+    big = growth > _EXPM1_MAX          # hi dwarfs lo: the scalar's difference of values
+    if np.count_nonzero(big):
+        np.copyto(out, (k * hi ** mu - k * lo ** mu) / ds, where=big)
     from_rest = lo == ZERO
     if np.count_nonzero(from_rest):
         np.copyto(out, k * hi ** g.mu_less_1, where=from_rest)

@@ -86,7 +86,7 @@ def arm_estimator(est: Estimator) -> tuple[Callable[..., list[float]],
             or not isinstance(est.dynamics, ArmDynamics) or est._dead_zone or est._mean_effort:
         return None
     terms = est.dynamics.terms
-    chord0, chord1 = est.shapes[0].chord, est.shapes[1].chord
+    chord0, chord1 = est.shapes[0].chord_function(), est.shapes[1].chord_function()
     hi0, hi1 = est.khat_max
     coupled, intent, hold, raise_only = est.coupled, est._intent, est.hold_at_rest, \
         est.raise_only

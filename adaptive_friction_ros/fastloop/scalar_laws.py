@@ -133,21 +133,24 @@ def estimator_step(est: Estimator) -> tuple[Callable[..., float], Store] | None:
 def _lyapunov(est: LyapunovEstimator) -> tuple[Callable[..., float], Store]:
     """LyapunovEstimator._update_scalar for one joint (no dead zone, exact velocity)."""
     m = est.dynamics.mass
-    chord = est.shapes[0].chord
+    chord = est.shapes[0].chord_function()
     hi = est.khat_max[0]
     intent, hold, raise_only = est._intent, est.hold_at_rest, est.raise_only
-    # state: khat, the previous sample (x, v, u) or None, the last dt > 0
-    st = [est.khat[0], None if est._x is None else (est._x[0], est._v[0], est._u[0]), est._dt]
+    # the state in closure cells (no per-step tuple): khat, whether a previous sample
+    # (px, pv, pu) is held, the last dt > 0
+    khat = est.khat[0]
+    have = est._x is not None
+    px, pv, pu = (est._x[0], est._v[0], est._u[0]) if have else (0.0, 0.0, 0.0)
+    last_dt = est._dt
 
     def update(t: float, dt: float, x: float, v: float, u: float, xd: float, vd: float,
                ad: float) -> float:
-        prev = st[1]
-        st[1] = (x, v, u)
-        khat = st[0]
-        if prev is None or dt <= 0.0:
+        nonlocal khat, have, px, pv, pu, last_dt
+        first, w0 = not have, pv
+        have, px, pv, pu = True, x, v, u
+        if first or dt <= 0.0:
             return khat
-        st[2] = dt
-        w0 = prev[1]
+        last_dt = dt
         if w0 != 0.0 and (v == 0.0 or (w0 > 0.0) != (v > 0.0)):
             return khat                      # stops or reverses inside the step: hold
         if v != 0.0:
@@ -166,14 +169,13 @@ def _lyapunov(est: LyapunovEstimator) -> tuple[Callable[..., float], Store]:
         if raise_only and k1 < khat and w0 == 0.0 and v == 0.0:
             k1 = khat
         khat = 0.0 if k1 < 0.0 else (hi if k1 > hi else k1)
-        st[0] = khat
         return khat
 
     def store() -> None:
-        est.khat = [st[0]]
-        if st[1] is not None:
-            est._x, est._v, est._u = [st[1][0]], [st[1][1]], [st[1][2]]
-        est._dt = st[2]
+        est.khat = [khat]
+        if have:
+            est._x, est._v, est._u = [px], [pv], [pu]
+        est._dt = last_dt
     return update, store
 
 

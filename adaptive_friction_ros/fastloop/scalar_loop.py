@@ -48,7 +48,7 @@ class ScalarLoop:
         """Run ``steps`` steps; return the columns (``t`` and the Trace FIELDS), 1-D arrays."""
         loop = self.loop
         plant = loop.plant
-        ref, (est, est_store), (ctrl, ctrl_store), step, level = self.parts
+        ref, (est, est_store), (ctrl, ctrl_store), step, level, kc_fixed = self.parts
         dt_ns, last_ns, t_ns = loop.dt_ns, loop._last_ns, plant.t_ns
         x, v, ua = plant.x[0], plant.v[0], plant.u_applied[0]
         t_first = t_ns
@@ -56,6 +56,7 @@ class ScalarLoop:
         ax, av, axd, avd, aad, akh, akc, au = (cols[n].append for n in _COLUMNS)
         every = max(1, steps // 20)
         report = progress is not None
+        varying = kc_fixed is None        # else the kc column is filled once, at the end
         # dt = seconds(t_k - t_{k-1}): as ClosedLoop.run takes it at the first step, then
         # seconds(dt_ns) (integer ns: every later difference is dt_ns exactly)
         dt = 0.0 if last_ns is None else (t_ns - last_ns) / 1_000_000_000
@@ -73,7 +74,8 @@ class ScalarLoop:
             avd(vd)
             aad(ad)
             akh(khat)
-            akc(level(t, x))
+            if varying:
+                akc(level(t, x))
             au(u)
             x, v, ua = step(x, v, u, t_ns)
             t_ns += dt_ns
@@ -86,6 +88,8 @@ class ScalarLoop:
             plant.saturated = lim > 0.0 and abs(u_last) > lim
         est_store()
         ctrl_store()
+        if not varying:
+            cols['kc'] = array('d', [kc_fixed]) * steps
         out = {name: np.frombuffer(col, dtype=float) for name, col in cols.items()}
         # t_k = seconds(t_0 + k dt_ns): integer ns below 2**53 divide to the same double
         out['t'] = (t_first + np.arange(steps, dtype=np.int64) * dt_ns) / 1_000_000_000
@@ -102,4 +106,7 @@ def scalar_loop(loop: Any) -> ScalarLoop | None:
     if ref is None or est is None or ctrl is None:
         return None
     step = scalar_mass.scalar_mass_step(loop.plant, loop.dt_ns)
-    return ScalarLoop(loop, (ref, est, ctrl, step, scalar_mass.scalar_level(loop.plant)))
+    fr = loop.plant.friction
+    kc_fixed = None if fr.law in scalar_mass.VARYING_LAWS else fr.kc[0]
+    return ScalarLoop(loop, (ref, est, ctrl, step, scalar_mass.scalar_level(loop.plant),
+                             kc_fixed))

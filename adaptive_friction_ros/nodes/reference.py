@@ -45,7 +45,7 @@ class ReferenceNode(LoopNode):
         self._serializer = JointTrajectoryWriter(values['joints'])
         self.joints = JointOrder(values['joints'])
         if self.mode == 'lockstep':
-            self.create_subscription(Clock, CLOCK, self._on_clock, clock_qos())
+            self.create_reader(Clock, CLOCK, self._on_clock, clock_qos())
             self._state_sub = None
         else:
             self._state_sub = self.create_reader(JointState, JOINT_STATES,

@@ -22,10 +22,12 @@ import time
 from typing import Any, Callable
 
 from adaptive_friction_ros.core.paramspec import ParameterError
+from adaptive_friction_ros.core.topics import CLOCK
 from adaptive_friction_ros.ros.cycles import FixedRate
 from adaptive_friction_ros.ros.diagnostics import LoopDiagnostics, OK, WARN
 from adaptive_friction_ros.ros.messages import InputRejected, read_serialized
 from adaptive_friction_ros.ros.parameters import NodeParameters
+from adaptive_friction_ros.ros.time_source import use_raw_time_source
 from adaptive_friction_ros.ros.writers import ArrayWriter, Writer
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -49,6 +51,9 @@ class LoopNode(Node):
         # every override becomes a declared parameter first, so NodeParameters can read
         # and check them all (an unknown one is an error) through the public API
         super().__init__(name, automatically_declare_parameters_from_overrides=True)
+        # sim time from /clock's bytes, as every input (rclpy's TimeSource deserialises it)
+        use_raw_time_source(self, on_error=lambda exc: self.reject(
+            CLOCK, InputRejected('malformed', str(exc))))
         self.cycles: list[FixedRate] = []
         self.writers: list[Writer] = []
         self.done = False

@@ -19,6 +19,7 @@ from adaptive_friction_ros.core import cdr
 from adaptive_friction_ros.core.timebase import NS_PER_S
 from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
@@ -39,7 +40,8 @@ REASONS = {
 
 
 #: The loop's input types read straight from their CDR bytes (:mod:`..core.cdr`).
-CDR_READERS = {JointState: cdr.read_joint_state, JointTrajectory: cdr.read_joint_trajectory,
+CDR_READERS = {Clock: cdr.read_clock, JointState: cdr.read_joint_state,
+               JointTrajectory: cdr.read_joint_trajectory,
                Float64MultiArray: cdr.read_float64_multi_array}
 
 

@@ -98,6 +98,29 @@ def test_float64_multi_array_equals_rosbags(dims, offset, data, little):
     assert same(view.data, data)
 
 
+@settings(max_examples=100, deadline=None)
+@given(sec=st.integers(-2**31, 2**31 - 1), nanosec=st.integers(0, 2**32 - 1),
+       little=st.booleans())
+def test_clock_equals_rosbags(sec, nanosec, little):
+    msg = T['rosgraph_msgs/msg/Clock'](clock=T['builtin_interfaces/msg/Time'](
+        sec=sec, nanosec=nanosec))
+    data = bytes(TS.serialize_cdr(msg, 'rosgraph_msgs/msg/Clock', little_endian=little))
+    view = cdr.read_clock(data)
+    assert (view.clock.sec, view.clock.nanosec) == (sec, nanosec)
+
+
+def test_a_clock_cut_short_raises():
+    data = bytes(TS.serialize_cdr(T['rosgraph_msgs/msg/Clock'](
+        clock=T['builtin_interfaces/msg/Time'](sec=3, nanosec=4)), 'rosgraph_msgs/msg/Clock'))
+    assert len(data) == 12
+    for end in range(len(data)):
+        with pytest.raises(cdr.CdrError, match='not plain CDR' if end < 2 else
+                           f'payload of {end} bytes cut short'):
+            cdr.read_clock(data[:end])
+    with pytest.raises(cdr.CdrError, match='not plain CDR'):
+        cdr.read_clock(b'\x00\x03' + data[2:])
+
+
 def joint_state_bytes(*, little: bool = True) -> bytes:
     msg = T['sensor_msgs/msg/JointState'](header=header(1, 2, 'base'), name=['a', 'bc'],
                                           position=arr([1.0, 2.0]), velocity=arr([3.0, 4.0]),

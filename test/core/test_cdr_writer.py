@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from adaptive_friction_ros.bag.types import typestore
 from adaptive_friction_ros.core import cdr
-from adaptive_friction_ros.core.cdr_writer import (Float64MultiArrayWriter, JointStateWriter,
-                                                   JointTrajectoryWriter)
+from adaptive_friction_ros.core.cdr_writer import (ClockWriter, Float64MultiArrayWriter,
+                                                   JointStateWriter, JointTrajectoryWriter)
 from hypothesis import given, settings, strategies as st
 import numpy as np
 
@@ -78,6 +78,15 @@ def test_float64_multi_array_is_what_rosbags_writes(values, label):
     want = rosbags(T['std_msgs/msg/Float64MultiArray'](layout=layout, data=arr(values)),
                    'std_msgs/msg/Float64MultiArray')
     assert Float64MultiArrayWriter(n, label).pack(values) == want
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=stamps)
+def test_clock_is_what_rosbags_writes(stamp):
+    sec, nanosec = divmod(stamp, 1_000_000_000)
+    want = rosbags(T['rosgraph_msgs/msg/Clock'](clock=T['builtin_interfaces/msg/Time'](
+        sec=sec, nanosec=nanosec)), 'rosgraph_msgs/msg/Clock')
+    assert ClockWriter().pack(stamp) == want
 
 
 def test_a_template_packed_again_holds_only_the_new_message():

@@ -115,9 +115,10 @@ def test_factory_and_bad_gains():
 
 @pytest.mark.parametrize('name,k,mu', CASES)
 def test_chord_of_a_huge_slow_down_is_finite_and_exact(name, k, mu):
-    # a diverging loop (thousands of m/s) must not crash the estimator: e^(mu ds) overflows
+    # a diverging loop (thousands of m/s) must not crash the estimator: e^(mu ds) overflows,
+    # and so does (s1 / s0)^mu from a speed of next to nothing
     g = make_shaping(name, k, mu)
-    for s0, s1 in ((800.0 / mu, 0.0), (5000.0, 0.5), (1e6, 2.0)):
+    for s0, s1 in ((800.0 / mu, 0.0), (5000.0, 0.5), (1e6, 2.0), (1e-300, 1e3)):
         chord = g.chord(s0, s1)
         assert math.isfinite(chord)
         values = [k * s ** mu if name == 'power' else _formula(name, k, mu, s)[0]
@@ -133,3 +134,15 @@ def test_error_messages_and_repr():
     with pytest.raises(ValueError, match=r'^power: k and mu must be > 0, got k=0\.0, mu=1\.0$'):
         make_shaping('power', 0.0, 1.0)
     assert repr(make_shaping('log_sigmoid', 270.0, 0.5)) == 'LogSigmoidShaping(k=270, mu=0.5)'
+
+
+@pytest.mark.parametrize('name,k,mu', CASES + [('exponential', 1e3, 800.0)])
+def test_chord_function_is_the_chord_to_the_bit(name, k, mu):
+    g = make_shaping(name, k, mu)
+    fast = g.chord_function()
+    speeds = [0.0, 1e-300, 1e-9, 0.3, 1.0, 2.0, 1e3] + SPEEDS
+    for s0 in speeds:
+        for s1 in speeds:       # equal speeds, tiny steps, a huge slow-down (mu ds > 700)
+            want = g.chord(s0, s1)
+            got = fast(s0, s1)
+            assert got == want or (math.isnan(got) and math.isnan(want)), (s0, s1, got, want)

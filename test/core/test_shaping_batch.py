@@ -20,8 +20,8 @@ def _pairs():
     rng = np.random.default_rng(7)
     a = np.abs(rng.normal(0.0, 1.0, 400))
     b = np.abs(a + rng.normal(0.0, 1e-3, 400))
-    s0 = np.concatenate([a, a, [0.0, 0.0, 0.3, 0.0, 5.0, 1e-9]])
-    s1 = np.concatenate([b, a[::-1], [0.0, 0.7, 0.3, 1e-12, 0.0, 2e-9]])
+    s0 = np.concatenate([a, a, [0.0, 0.0, 0.3, 0.0, 5.0, 1e-9, 1e-300, 1e3]])
+    s1 = np.concatenate([b, a[::-1], [0.0, 0.7, 0.3, 1e-12, 0.0, 2e-9, 1e3, 1e-300]])
     return s0, s1
 
 

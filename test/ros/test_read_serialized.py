@@ -82,11 +82,20 @@ def test_float64_multi_array_reads_as_rclpy(values, dims):
 
 
 def test_a_type_without_a_reader_goes_through_rclpy():
-    assert Clock not in CDR_READERS
+    from std_msgs.msg import String
+    assert String not in CDR_READERS
+    got = read_serialized(serialize_message(String(data='hello')), String)
+    assert isinstance(got, String) and got.data == 'hello'
+
+
+@settings(max_examples=50, deadline=None)
+@given(sec=st.integers(-2**31, 2**31 - 1), nanosec=st.integers(0, 2**32 - 1))
+def test_clock_reads_as_rclpy(sec, nanosec):
     msg = Clock()
-    msg.clock.sec, msg.clock.nanosec = 12, 34
+    msg.clock.sec, msg.clock.nanosec = sec, nanosec
     got = read_serialized(serialize_message(msg), Clock)
-    assert isinstance(got, Clock) and (got.clock.sec, got.clock.nanosec) == (12, 34)
+    assert not isinstance(got, Clock)                  # the CDR reader's view
+    assert (got.clock.sec, got.clock.nanosec) == (sec, nanosec)
 
 
 @pytest.mark.parametrize('msg_type', sorted(CDR_READERS, key=lambda t: t.__name__))
