@@ -74,7 +74,6 @@ class _Writer:
         self.template = layout.buf
         self.stamp_at = stamp_at
         self.arrays = tuple(arrays)
-        self.n = n
         self.values = struct.Struct(f'<{n}d')
 
     def _pack(self, stamp_ns: int | None, *arrays: Sequence[float]) -> bytes:

@@ -40,6 +40,10 @@ def summary(result: RunResult) -> str:
                      f'{t["period_jitter_p99_us"]:.0f} us, latency p50/p99 '
                      f'{t["latency_p50_us"]:.0f}/{t["latency_p99_us"]:.0f} us, '
                      f'overruns {t["overruns"]}')
+    lost = {topic: n for topic, n in result.trace.meta.get('lost_messages', {}).items() if n}
+    if lost:
+        lines.append('  messages the monitor missed (best effort; rows and timing without '
+                     'them): ' + ', '.join(f'{topic} {n}' for topic, n in lost.items()))
     if result.steps_per_s:
         lines.append(f'  lockstep speed {result.steps_per_s:.0f} steps/s')
     if result.graph.get('cpu_share'):

@@ -22,7 +22,7 @@ from adaptive_friction_ros.core import topics
 from adaptive_friction_ros.core.scenarios import Scenario
 from adaptive_friction_ros.launch.observed import ObservedRun, TOPICS
 from adaptive_friction_ros.launch.runfile import node_name
-from adaptive_friction_ros.ros.qos import stream_qos
+from adaptive_friction_ros.ros.qos import observer_qos
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.context import Context
@@ -68,7 +68,7 @@ class Monitor:
         self.executor.add_node(self.control)
         self.observed = ObservedRun(scenario, mode=mode, namespace=namespace,
                                     resolve=self.resolve)
-        qos = stream_qos(mode)
+        qos = observer_qos(mode)
         self.subs = {key: self.node.create_subscription(cls, topic, _unused, qos, raw=True)
                      for key, (topic, cls) in TOPICS.items()}
         #: The last /diagnostics values of each node of this graph, by status name.

@@ -70,6 +70,21 @@ class ObservedRun:
         self.recv[key].append(info['received_timestamp'])
         self.sent[key].append(info['source_timestamp'])
 
+    def lost(self) -> dict[str, int]:
+        """
+        Return per topic how many messages never reached the monitor.
+
+        From the publication sequence numbers in arrival order: a jump from n to n + j
+        lost j - 1 messages; a number not above the last one is a new writer (a restarted
+        node numbers from 1 again), not a loss.
+        """
+        out = {}
+        for key, seq in self.seq.items():
+            order = np.argsort(np.asarray(self.recv[key], dtype=np.int64), kind='stable')
+            steps = np.diff(np.asarray(seq, dtype=np.int64)[order])
+            out[self.resolve(TOPICS[key][0])] = int(np.sum(steps[steps > 1] - 1))
+        return out
+
     def counts(self) -> dict[str, int]:
         """Return the number of messages received per stream."""
         return {key: len(buf) for key, buf in self.data.items()}
@@ -227,6 +242,7 @@ class ObservedRun:
                 'controller': make_controller(p['controller']).label,
                 'reference': p['reference'], 'source': 'launcher', 'mode': self.mode,
                 'namespace': self.namespace or '/', 'incomplete_rows_dropped': dropped,
+                'lost_messages': self.lost(),
                 'rejected_messages': {self.resolve(TOPICS[k][0]): c
                                       for k, c in self.rejected.items()}}
         return Trace.from_rows(scenario=self.scenario.name, joints=self.scenario.joints,

@@ -11,14 +11,16 @@ states to command from (a delay that can destabilise the loop), and a plant a de
 controller's commands, each "fresh" on arrival to its watchdog.  In lockstep every
 profile but the recorder's is TRANSIENT_LOCAL: a reader matched a little late still gets the
 message of the step the pipeline is waiting for (nothing older is ever waiting, so nothing
-stale is replayed).
+stale is replayed).  The launcher's monitor reads BEST_EFFORT in realtime
+(:func:`observer_qos`): an observer must not load the loop it observes.
 """
 
 from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['publisher_qos', 'stream_qos', 'latest_qos', 'recorder_qos', 'clock_qos',
+__all__ = ['publisher_qos', 'stream_qos', 'latest_qos', 'observer_qos', 'recorder_qos',
+           'clock_qos',
            'PUBLISHER_DEPTH', 'STREAM_DEPTH', 'LATEST_DEPTH', 'RECORDER_DEPTH']
 
 #: Writer history: deep enough that a slow sink (monitor, recorder) loses nothing.
@@ -61,6 +63,25 @@ def latest_qos(mode: str = 'realtime') -> QoSProfile:
     to STREAM_DEPTH periods.  Lockstep: every message is a step (:func:`stream_qos`).
     """
     return stream_qos(mode) if mode == 'lockstep' else _reliable(LATEST_DEPTH, mode)
+
+
+def observer_qos(mode: str = 'realtime') -> QoSProfile:
+    """
+    Return the QoS of the launcher's monitor: realtime BEST_EFFORT (deep), lockstep as a node.
+
+    A reliable reader in another process costs every writer the reliable protocol's
+    bookkeeping beside the shared-memory send; measured on the composed fig3a graph
+    (bench/README.md, session 8) that was 0.15 core of about 1, and the loop kept its rate
+    (994-996 Hz against 956-978) once the monitor read best effort.  A message the monitor
+    misses costs only a trace row; it is counted (``lost_messages`` in the trace's meta,
+    from the sequence numbers).  Lockstep rows pair by sequence number and need every
+    message: there it reads as every node does (:func:`stream_qos`).
+    """
+    if mode == 'lockstep':
+        return stream_qos(mode)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=_durability(mode))
 
 
 def recorder_qos() -> QoSProfile:

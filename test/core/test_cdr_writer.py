@@ -98,3 +98,10 @@ def test_a_template_packed_again_holds_only_the_new_message():
     assert view.name == ['a', 'b']
     assert view.position == (-1.0, -2.0) and view.velocity == (0.5, 0.25)
     assert view.effort == (9.0, 8.0)
+
+
+def test_a_float64_multi_array_is_labelled_joints_by_default():
+    # the contract's layout: one dimension "joints" of the joint count (docs/CONTRACTS.md)
+    view = cdr.read_float64_multi_array(Float64MultiArrayWriter(2).pack([1.5, -2.0]))
+    assert [(d.label, d.size, d.stride) for d in view.layout.dim] == [('joints', 2, 2)]
+    assert view.layout.data_offset == 0 and view.data == (1.5, -2.0)

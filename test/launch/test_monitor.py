@@ -133,3 +133,31 @@ def test_lockstep_progress_counts_only_the_messages_the_nodes_accept(make_monito
                                 'source_timestamp': 3})
     assert observed.complete_rows() == STEPS
     assert observed.trace().n_steps == STEPS
+
+
+@pytest.mark.ros
+def test_lost_messages_are_counted_per_topic_from_sequence_numbers(make_monitor):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64MultiArray
+    monitor = make_monitor('realtime')
+    _feed(monitor, skip_khat=2)                 # estimate 3 of 6 (seq 3) never arrived
+    observed = monitor.observed
+    # a restarted estimator numbers from 1 again: a new writer, not a loss
+    for seq, arrival in ((1, 100 * DT_NS), (2, 101 * DT_NS), (5, 102 * DT_NS)):
+        observed.add('khat', serialize_message(Float64MultiArray(data=[9.0])), {
+            'publication_sequence_number': seq, 'received_timestamp': arrival,
+            'source_timestamp': arrival})
+    assert observed.lost() == {'/joint_states': 0, '/reference': 0, '/friction_estimate': 3,
+                               '/effort_commands': 0, '/plant/friction_truth': 0}
+    assert observed.trace().meta['lost_messages']['/friction_estimate'] == 3
+
+
+@pytest.mark.ros
+def test_the_monitor_reads_best_effort_in_realtime_and_reliable_in_lockstep(make_monitor):
+    from rclpy.qos import ReliabilityPolicy
+    for mode, want in (('realtime', ReliabilityPolicy.BEST_EFFORT),
+                       ('lockstep', ReliabilityPolicy.RELIABLE)):
+        monitor = make_monitor(mode)
+        assert sorted(monitor.subs) == ['cmd', 'khat', 'ref', 'state', 'truth']
+        assert {sub.qos_profile.reliability for sub in monitor.subs.values()} == {want}
+        assert {sub.qos_profile.depth for sub in monitor.subs.values()} == {1000}
