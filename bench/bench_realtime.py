@@ -18,7 +18,8 @@ with, per entry: ``control_rate_hz``, ``control_rate_error_pct``, ``period_jitte
 ``khat_settling_time_s`` (|khat - kc| <= 5 % kc for good), ``khat_final``, ``kc``,
 ``rms_error``, ``cpu_share`` (cores, per process, from /proc over the run: graph.json),
 ``graph_cpu_share`` (the nodes' processes, without the launcher's monitor) and
-``cycle_cost_us`` (per node: p50/p99 of its compute time per cycle, from /diagnostics).
+``cycle_cost_us`` (per node: p50/p99 of its compute time per cycle, from /diagnostics) and
+``monitor_lost_messages`` (per topic, what the best-effort monitor missed).
 ``lockstep``: ``launcher --scenario fig3e --mode lockstep --duration 3`` in steps/s, for
 both arrangements.  ``--load N`` starts N busy processes beside every run (``load`` in the
 JSON), so one can see how the loop degrades on a loaded machine; ``--only`` picks entries.
@@ -43,6 +44,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / 'test'))
 
 from afr_testing import DomainAllocator, ros_env  # noqa: E402
+import numpy as np  # noqa: E402
 
 #: entry -> extra launcher arguments (the controller's trigger is a params file: TIMER)
 ENTRIES = {
@@ -102,8 +104,17 @@ def cycle_costs(graph: dict) -> dict:
     return out
 
 
-def realtime_figures(metrics: dict, graph: dict) -> dict:
-    """Return the figures of one realtime run from its metrics.json and graph.json."""
+def realtime_figures(metrics: dict, graph: dict, out: Path | None = None) -> dict:
+    """
+    Return the figures of one realtime run from its metrics.json and graph.json.
+
+    With the run's ``out`` directory also ``monitor_lost_messages``: per topic, the
+    messages the launcher's (best-effort) monitor missed, from the trace's meta.
+    """
+    lost = {}
+    if out is not None:   # trace.npz's header (core.trace.Trace.save), read without the package
+        with np.load(out / 'trace.npz', allow_pickle=False) as data:
+            lost = json.loads(str(data['header']))['meta'].get('lost_messages', {})
     timing = metrics['timing']
     rate = timing['control_rate_hz']
     return {
@@ -115,6 +126,7 @@ def realtime_figures(metrics: dict, graph: dict) -> dict:
         'rms_error': metrics['rms_error'][0],
         'cpu_share': graph['cpu_share'], 'graph_cpu_share': graph['graph_cpu_share'],
         'cycle_cost_us': cycle_costs(graph),
+        **({'monitor_lost_messages': lost} if out is not None else {}),
     }
 
 
@@ -167,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write(f'-- {name}\n')
             metrics, graph, _ = run_launcher(env, Path(tmp) / name, *base,
                                              *_args(extra, timer))
-            result[name] = realtime_figures(metrics, graph)
+            result[name] = realtime_figures(metrics, graph, Path(tmp) / name)
         if 'lockstep' in wanted:
             result['lockstep'] = {}
             for name, extra in LOCKSTEP.items():
