@@ -71,7 +71,9 @@ def test_executables_use_the_building_interpreter(copied_prefix):
         first = (copied_prefix / 'lib' / PACKAGE / name).read_text().splitlines()[0]
         assert first.startswith('#!'), f'{name}: no shebang'
         interpreter = Path(first[2:].split()[0])
-        assert interpreter.parent == Path(sys.prefix) / 'bin', f'{name}: {first}'
+        # resolved: a venv reached through a symlink is the same venv
+        assert interpreter.parent.resolve() == (Path(sys.prefix) / 'bin').resolve(), \
+            f'{name}: {first}'
 
 
 def test_ament_index_finds_the_package(copied_prefix, domain_id):
