@@ -40,6 +40,8 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
 _DRAIN_QUIET_S, _DRAIN_MAX_S = 0.3, 5.0
+#: A run node's parameters, asked for and not answered in this long, are asked again, s.
+PARAM_RETRY_S = 2.0
 
 
 def section_metadata(sections: dict[str, dict]) -> dict[str, str]:
@@ -114,7 +116,7 @@ class Recorder(LoopNode):
         # the live nodes' parameters win over the scenario file (--params, overrides)
         self._params: dict[str, dict | None] = dict.fromkeys(LOOP_SECTIONS)
         self._param_clients: dict[str, Any] = {}
-        self._param_futures: dict[str, Any] = {}
+        self._param_futures: dict[str, tuple[Any, float]] = {}   # (future, sent at)
         self._last_msg = time.monotonic()
         self._stop_since: float | None = None
         self._drain_timer = self.create_timer(0.05, self._check_drain, clock=steady)
@@ -190,11 +192,27 @@ class Recorder(LoopNode):
         self._poll_params()
 
     def _poll_params(self) -> None:
-        """Ask each run node for its parameters once (for the bag's custom metadata)."""
+        """
+        Ask each run node for its parameters (for the bag's custom metadata).
+
+        A request unanswered after PARAM_RETRY_S is dropped and sent again: a service
+        whose reply writer has not yet matched the client's reader drops the reply
+        (rmw: "failed to send response (timeout)"), and the bag would never get them.
+        """
+        now = time.monotonic()
         for section, values in self._params.items():
-            if values is not None or section in self._param_futures:
+            if values is not None:
                 continue
             client = self._param_clients.get(section)
+            pending = self._param_futures.get(section)
+            if pending is not None:
+                future, sent = pending
+                if future.done() or now - sent < PARAM_RETRY_S:
+                    continue
+                client.remove_pending_request(future)
+                del self._param_futures[section]
+                self.get_logger().info(f'no reply from {section}/get_parameters in '
+                                       f'{PARAM_RETRY_S:g} s; asking again')
             if client is None:
                 client = self.create_client(GetParameters, f'{section}/get_parameters')
                 self._param_clients[section] = client
@@ -202,7 +220,7 @@ class Recorder(LoopNode):
                 continue
             names = [spec.name for spec in SECTIONS[section]]
             future = client.call_async(GetParameters.Request(names=names))
-            self._param_futures[section] = future
+            self._param_futures[section] = (future, now)
             future.add_done_callback(
                 lambda fut, section=section, names=names: self._on_params(section, names, fut))
 

@@ -351,3 +351,47 @@ def test_recorder_refuses_a_used_output(graph, tmp_path):
     (line,) = [ln for ln in log.splitlines() if 'invalid parameter' in ln]
     assert 'output' in line and 'not empty' in line
     assert sorted(p.name for p in busy.iterdir()) == ['keep.txt']
+
+
+@pytest.mark.ros
+def test_a_parameter_request_left_unanswered_is_sent_again(graph, tmp_path):
+    """
+    A get_parameters reply that never comes (the service dropped it) is asked for again.
+
+    rmw drops a service's reply when the reply writer has not matched the client's reader
+    in time ("failed to send response (timeout)"); the recorder then waited forever and the
+    bag never got that node's parameters.  Here a stand-in ``controller`` leaves the first
+    request unanswered and answers the second.
+    """
+    import rclpy
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.task import Future
+    requests = []
+    never = Future()
+
+    async def answer(request, response):
+        requests.append(list(request.names))
+        if len(requests) == 1:
+            await never                     # the first reply is lost
+        return response                     # no values: the recorder keeps what it can
+    stand_in = rclpy.create_node('controller', context=graph.node.context,
+                                 start_parameter_services=False)
+    # reentrant: the second request is served while the first one still waits
+    stand_in.create_service(GetParameters, '/controller/get_parameters', answer,
+                            callback_group=ReentrantCallbackGroup())
+    graph.executor.add_node(stand_in)
+    try:
+        proc = graph.start_recorder(tmp_path / 'bag')
+        graph.wait(lambda: len(requests) >= 1, 30.0, 'the first parameter request')
+        assert graph.recorder_status.get('metadata_pending') in (None, '4')
+        graph.wait(lambda: graph.recorder_status.get('metadata_pending') == '3', 30.0,
+                   'the controller section after a second request')
+        assert len(requests) == 2 and requests[0] == requests[1]
+        assert 'no reply from controller/get_parameters in 2 s; asking again' in \
+            graph.guard.output(proc)
+        assert graph.stop('recorder') == 0
+    finally:
+        never.cancel()
+        graph.executor.remove_node(stand_in)
+        stand_in.destroy_node()
