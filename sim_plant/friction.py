@@ -44,10 +44,14 @@ class FrictionModel:
         self.position_period = float(position_period)
 
     @property
+    def constant(self) -> bool:
+        """Return True when kc is the same at every time and position (law ``constant``)."""
+        return self.law == 'constant'
+
+    @property
     def is_plain_coulomb(self) -> bool:
         """Return True for constant kc with no viscous or Stribeck term (closed-form steps)."""
-        return (self.law == 'constant' and not any(self.viscous)
-                and not any(self.excess))
+        return self.constant and not any(self.viscous) and not any(self.excess)
 
     @property
     def depends_on_position(self) -> bool:

@@ -21,11 +21,9 @@ from adaptive_friction_ros.core.dynamics import MassDynamics
 from sim_plant.friction import FrictionModel
 from sim_plant.models import _MAX_EVENTS, Plant
 
-__all__ = ['ScalarPlantError', 'scalar_level', 'scalar_mass_step', 'covers', 'VARYING_LAWS']
+__all__ = ['ScalarPlantError', 'scalar_level', 'scalar_mass_step', 'covers']
 
 Step = Callable[[float, float, float, int], tuple[float, float, float]]
-#: The friction laws whose kc varies (with t or x); every other law's kc is constant.
-VARYING_LAWS = ('time_periodic', 'position_periodic')
 
 
 class ScalarPlantError(ValueError):

@@ -107,6 +107,6 @@ def scalar_loop(loop: Any) -> ScalarLoop | None:
         return None
     step = scalar_mass.scalar_mass_step(loop.plant, loop.dt_ns)
     fr = loop.plant.friction
-    kc_fixed = None if fr.law in scalar_mass.VARYING_LAWS else fr.kc[0]
+    kc_fixed = fr.kc[0] if fr.constant else None
     return ScalarLoop(loop, (ref, est, ctrl, step, scalar_mass.scalar_level(loop.plant),
                              kc_fixed))
