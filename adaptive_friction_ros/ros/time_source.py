@@ -15,7 +15,7 @@ the clock keeps its last time, as it would with a message lost on the best-effor
 from __future__ import annotations
 
 from adaptive_friction_ros.core.cdr import CdrError, read_clock
-from adaptive_friction_ros.core.timebase import NS_PER_S
+from adaptive_friction_ros.ros.messages import stamp_to_ns
 from rclpy.clock import ClockType
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
@@ -50,8 +50,7 @@ class RawTimeSource(TimeSource):
             if self.on_error is not None:
                 self.on_error(exc)
             return
-        now = Time(nanoseconds=stamp.sec * NS_PER_S + stamp.nanosec,
-                   clock_type=ClockType.ROS_TIME)
+        now = Time(nanoseconds=stamp_to_ns(stamp), clock_type=ClockType.ROS_TIME)
         self._last_time_set = now
         for clock in self._associated_clocks:
             clock.set_ros_time_override(now)
