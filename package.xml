@@ -31,6 +31,8 @@
     The MuJoCo plant backend (backend: mujoco, model_source: mujoco) needs the pip package
     `mujoco` (no rosdep key verified): `python3 -m pip install mujoco`; without it the
     package runs with the native plant.
+    numba (optional, `python3 -m pip install numba` or Ubuntu's python3-numba) compiles the
+    batch engine's arm plant step; without it the numpy step runs, with the same results.
   -->
 
   <test_depend>ament_flake8</test_depend>

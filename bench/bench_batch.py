@@ -11,7 +11,9 @@ Prints one JSON line: per batch size the wall time and per-run cost, the simulat
 per-run cost, the speed-up per run, and the largest difference between the two on the
 compared runs (khat, x, v, u); then the arm: ``arm_runs`` (default 100) fig5 settings
 (estimator.k of joint 1 spread over 10..300) batched (``repeat`` times), against one
-``simulate`` call.
+``simulate`` call, with the compiled arm plant (numba) and once with the numpy one
+(``arm_numpy_plant_*``; the first call of the compiled one in a process, which loads or
+compiles it, is ``arm_first_call_s``).
 Timing only; the tests never assert on these numbers.
 """
 
@@ -28,9 +30,19 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from adaptive_friction_ros.batch.engine import run_group  # noqa: E402
+from adaptive_friction_ros.batch.groups import build_group  # noqa: E402
 from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
 from adaptive_friction_ros.simulator import simulate  # noqa: E402
 import numpy as np  # noqa: E402
+
+
+def numba_version() -> str | None:
+    """Return numba's version, None when it is not installed."""
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba.__version__
 
 
 def settings(runs: int) -> list:
@@ -39,12 +51,13 @@ def settings(runs: int) -> list:
             for k in np.linspace(10.0, 300.0, runs).tolist()]
 
 
-def timed(scenarios: list, repeat: int) -> tuple[object, list[float], list[float]]:
+def timed(scenarios: list, repeat: int,
+          compiled: bool | None = None) -> tuple[object, list[float], list[float]]:
     """Run the group ``repeat`` times; return (the last BatchRun, wall times, CPU times)."""
     wall, cpu = [], []
     for _ in range(repeat):
         start, start_cpu = time.perf_counter(), time.process_time()
-        out = run_group(scenarios)
+        out = run_group(scenarios, compiled=compiled)
         cpu.append(time.process_time() - start_cpu)
         wall.append(time.perf_counter() - start)
     return out, wall, cpu
@@ -93,7 +106,20 @@ def main(argv: list[str] | None = None) -> int:
     if ns.arm_runs:
         arm = [load_scenario('fig5', [f'estimator.k=[{k!r}, 100.0]'])
                for k in np.linspace(10.0, 300.0, ns.arm_runs).tolist()]
+        result['numba'] = numba_version()
+        result['arm_plant_compiled'] = build_group(arm[:1])['plant'].compiled
+        if result['arm_plant_compiled']:
+            start = time.perf_counter()
+            run_group([load_scenario('fig5', duration=0.01)])
+            result['arm_first_call_s'] = round(time.perf_counter() - start, 3)
+            numpy_out, numpy_wall, numpy_cpu = timed(arm, 1, compiled=False)
+            result[f'arm_numpy_plant_{ns.arm_runs}_wall_s'] = round(numpy_wall[0], 4)
+            result[f'arm_numpy_plant_{ns.arm_runs}_cpu_s'] = round(numpy_cpu[0], 4)
         out, samples, cpu = timed(arm, ns.repeat)
+        if result['arm_plant_compiled']:
+            result['arm_compiled_equals_numpy_plant'] = all(
+                np.array_equal(getattr(out, name), getattr(numpy_out, name))
+                for name in ('khat', 'x', 'v', 'u'))
         wall = statistics.median(samples)
         start = time.perf_counter()
         trace = simulate(arm[0])

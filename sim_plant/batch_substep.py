@@ -13,6 +13,7 @@ plant's, in its order, so each run equals ``Plant`` to rounding.
 
 from __future__ import annotations
 
+from adaptive_friction_ros.core import compiled as compiled_code
 from adaptive_friction_ros.core.batch_dynamics import arm_terms, ArmConstants
 import numpy as np
 from sim_plant.batch_arm_midpoint import ArmMidpoint
@@ -30,12 +31,14 @@ class BatchSubstepPlant:
 
     ``friction`` is a :class:`BatchFriction` (arrays (n, runs)); ``effort_limit``, ``x0``,
     ``v0`` are (runs, n), as the state ``x``, ``v`` and ``u_applied`` read (views of the
-    plant's (n, runs) rows).
+    plant's (n, runs) rows).  ``compiled``: the arm's compiled step (True: required, raises
+    ``UnavailableError`` without numba; None: when numba is
+    installed; False: never).
     """
 
     def __init__(self, *, friction: BatchFriction, effort_limit: np.ndarray, x0: np.ndarray,
                  v0: np.ndarray, substeps: int, mass: np.ndarray | None = None,
-                 arm: ArmConstants | None = None) -> None:
+                 arm: ArmConstants | None = None, compiled: bool | None = None) -> None:
         self.friction = friction
         self.arm = arm
         self.mass = None if mass is None else np.asarray(mass, dtype=float).reshape(1, -1)
@@ -51,7 +54,40 @@ class BatchSubstepPlant:
         # the arm's substeps without events in fewer numpy calls (kc(x) takes the general loop)
         self._midpoint = None if arm is None or friction.depends_on_position else \
             ArmMidpoint(arm, friction, runs)
+        if compiled and not compiled_code.AVAILABLE:
+            raise compiled_code.UnavailableError('the compiled arm step')
+        self._kernel = self._steps = None
+        if arm is not None and (compiled_code.AVAILABLE if compiled is None else compiled):
+            from sim_plant.arm_kernel import arm_steps      # imports numba: only now
+
+            self._steps = arm_steps
+            self._kernel = self._kernel_arguments(arm, friction, runs)
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Return whether the steps are the compiled :func:`~sim_plant.arm_kernel.arm_steps`."""
+        return self._steps is not None
+
+    @staticmethod
+    def _kernel_arguments(arm: ArmConstants, friction: BatchFriction,
+                          runs: int) -> dict[str, object]:
+        """Return arm_steps' keyword arguments: C-contiguous float64 rows over runs."""
+        def rows(a, shape):
+            return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), shape))
+
+        harmonics = np.stack([h[0] for h in friction.harmonics]) if friction.harmonics \
+            else np.zeros((0, runs))
+        return {'law': friction.law,
+                'arm': rows(np.stack([np.broadcast_to(c, (runs,)) for c in arm]), (7, runs)),
+                'kc': rows(friction.kc, (2, runs)), 'viscous': rows(friction.viscous, (2, runs)),
+                'excess': rows(friction.excess, (2, runs)), 'vs': rows(friction.vs[0], (runs,)),
+                'amp0': rows(friction.amp[0][0], (runs,)),
+                'amp1': rows(friction.amp[1][0], (runs,)),
+                'switch': rows(friction.switch[0], (runs,)),
+                'omega': rows(friction.omega[0], (runs,)),
+                'harmonics': rows(harmonics, harmonics.shape),
+                'period': rows(friction.period[0], (runs,))}
 
     def reset(self) -> None:
         """Return every run to its initial state at t = 0."""
@@ -89,6 +125,13 @@ class BatchSubstepPlant:
                 applied[over] = np.copysign(self.limit[over], applied[over])
         t0 = self.t_ns / 1e9
         h = (dt_ns / 1e9) / self.substeps
+        if self._steps is not None:
+            # new arrays every step: callers may keep the previous state (x, v are views)
+            self._th, self._w = self._th.copy(), self._w.copy()
+            self._steps(self._th, self._w, applied, t0, h, self.substeps, **self._kernel)
+            self.t_ns += dt_ns
+            self._u = applied
+            return
         midpoint, modes = self._midpoint, None
         for j in range(self.substeps):
             t = t0 + j * h

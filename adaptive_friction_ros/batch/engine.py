@@ -70,10 +70,16 @@ class BatchRun:
                      kc=kc, meta=meta, **arrays)
 
 
-def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None) -> BatchRun:
-    """Run scenarios of one batch key together; return their arrays."""
+def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None,
+              compiled: bool | None = None) -> BatchRun:
+    """
+    Run scenarios of one batch key together; return their arrays.
+
+    ``compiled`` picks the arm plant's step (:func:`~adaptive_friction_ros.batch.groups.
+    build_group`): the compiled one when numba is installed (None), numpy (False).
+    """
     scenarios = list(scenarios)
-    objects = build_group(scenarios)
+    objects = build_group(scenarios, compiled=compiled)
     plant, reference = objects['plant'], objects['reference']
     estimator, controller = objects['estimator'], objects['controller']
     first = scenarios[0]

@@ -134,7 +134,7 @@ def _arm(scenarios: Sequence[Scenario], section: str) -> tuple:
     return arm_constants(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4])
 
 
-def _plant(scenarios: Sequence[Scenario], arr) -> Any:
+def _plant(scenarios: Sequence[Scenario], arr, compiled: bool | None) -> Any:
     """Return the batch plant: closed form for plain Coulomb masses, substeps otherwise."""
     plant = scenarios[0].params['plant']
     if _closed_form(plant):
@@ -158,11 +158,17 @@ def _plant(scenarios: Sequence[Scenario], arr) -> Any:
     return BatchSubstepPlant(friction=friction, effort_limit=arr('plant', 'effort_limit'),
                              x0=arr('plant', 'initial_position'),
                              v0=arr('plant', 'initial_velocity'),
-                             substeps=plant['substeps'], **model)
+                             substeps=plant['substeps'], compiled=compiled, **model)
 
 
-def build_group(scenarios: Sequence[Scenario]) -> dict[str, Any]:
-    """Return the batch plant, reference, estimator and controller of runs with one key."""
+def build_group(scenarios: Sequence[Scenario], *,
+                compiled: bool | None = None) -> dict[str, Any]:
+    """
+    Return the batch plant, reference, estimator and controller of runs with one key.
+
+    ``compiled``: the arm plant's compiled step (:mod:`sim_plant.arm_kernel`; None: when
+    numba is installed, False: the numpy substeps, True: required).
+    """
     keys = {batch_key(s) for s in scenarios}
     if len(keys) != 1 or None in keys:
         raise GroupError(f'runs of {len(keys)} batch structures given to one group')
@@ -171,7 +177,7 @@ def build_group(scenarios: Sequence[Scenario]) -> dict[str, Any]:
     def arr(section: str, key: str) -> np.ndarray:
         return _stack(scenarios, section, key)
 
-    plant = _plant(scenarios, arr)
+    plant = _plant(scenarios, arr, compiled)
     reference = BatchReference(shapes=first['reference']['shape'],
                                amplitude=arr('reference', 'amplitude'),
                                period=arr('reference', 'period'),

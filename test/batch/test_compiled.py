@@ -1,0 +1,178 @@
+"""
+The compiled arm plant and arm terms (numba) against the numpy batch and the scalar code.
+
+:mod:`sim_plant.arm_kernel` is the scalar plant's arm step written as loops over runs and
+compiled; :func:`adaptive_friction_ros.core.batch_dynamics.arm_terms` has a compiled loop
+too.  Expected values come from the scalar plant (``simulate``, lists of floats) and from
+the numpy batch plant (``compiled=False``); the random settings cover every friction law,
+viscous and Stribeck terms, saturation and 1, 4 or 10 substeps, and are checked to stick,
+break away and reverse, which the kernel's event loop and stick/slip test decide.
+"""
+
+from __future__ import annotations
+
+from adaptive_friction_ros.batch.engine import run_group
+from adaptive_friction_ros.batch.groups import build_group
+from adaptive_friction_ros.batch.runner import plan
+from adaptive_friction_ros.core import batch_dynamics, compiled
+from adaptive_friction_ros.core.dynamics import ArmDynamics
+from adaptive_friction_ros.core.scenarios import load_scenario
+from adaptive_friction_ros.simulator import simulate
+import numpy as np
+import pytest
+from sim_plant import arm_kernel
+from sim_plant.batch_substep import BatchSubstepPlant
+
+numba = pytest.importorskip('numba')
+
+LAWS = ['constant', 'time_periodic', 'position_periodic']
+
+
+def _arm_settings(rng: np.random.Generator) -> list[str]:
+    """Return fig5 overrides: a friction law, kc, viscous, Stribeck, limits, motions."""
+    sets = [f'plant.friction_law={rng.choice(LAWS)}',
+            f'plant.kc=[{rng.uniform(0.0, 600.0)!r}, {rng.uniform(0.0, 200.0)!r}]',
+            f'plant.substeps={int(rng.choice([1, 4, 10]))}',
+            f'plant.initial_velocity=[{float(rng.choice([0.0, rng.uniform(-1, 1)]))!r}, '
+            f'{float(rng.choice([0.0, rng.uniform(-1, 1)]))!r}]',
+            f'reference.amplitude=[{rng.uniform(0.02, 1.5)!r}, {rng.uniform(0.02, 5.0)!r}]',
+            f'reference.shape={rng.choice(["sine", "square", "constant"])}',
+            f'estimator.k=[{rng.uniform(1.0, 300.0)!r}, {rng.uniform(1.0, 300.0)!r}]',
+            f'estimator.khat_initial=[{rng.uniform(0.0, 500.0)!r}, 0.0]',
+            f'controller.kp={rng.uniform(50.0, 400.0)!r}']
+    if rng.uniform() < 0.5:
+        sets.append(f'plant.viscous=[{rng.uniform(0.0, 20.0)!r}, {rng.uniform(0.0, 5.0)!r}]')
+    if rng.uniform() < 0.5:
+        sets += [f'plant.stribeck_excess=[{rng.uniform(0.0, 80.0)!r}, '
+                 f'{rng.uniform(0.0, 30.0)!r}]',
+                 f'plant.stribeck_velocity={rng.uniform(0.005, 0.2)!r}']
+    if rng.uniform() < 0.4:
+        sets.append(f'plant.effort_limit=[{rng.uniform(100.0, 900.0)!r}, '
+                    f'{rng.uniform(50.0, 300.0)!r}]')
+    return sets
+
+
+@pytest.fixture(scope='module')
+def random_arms() -> list:
+    rng = np.random.default_rng(20261221)
+    return [load_scenario('fig5', _arm_settings(rng), duration=0.4) for _ in range(36)]
+
+
+def _groups(scenarios: list) -> list[list]:
+    return [[scenarios[i] for i in chunk] for chunk in plan(scenarios).chunks]
+
+
+def test_the_arm_plant_is_compiled_when_numba_is_installed():
+    scenarios = [load_scenario('fig5')]
+    assert build_group(scenarios)['plant'].compiled
+    assert not build_group(scenarios, compiled=False)['plant'].compiled
+
+
+def test_compiled_arm_plant_equals_the_numpy_plant_to_the_bit(random_arms):
+    groups = _groups(random_arms)
+    laws = {g[0].params['plant']['friction_law'] for g in groups}
+    assert laws == set(LAWS)
+    for group in groups:
+        fast, slow = run_group(group, compiled=True), run_group(group, compiled=False)
+        for name in ('x', 'v', 'khat', 'u', 'kc'):
+            assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
+
+
+def test_compiled_arm_plant_equals_simulate_through_sticks_breakaways_and_reversals(
+        random_arms):
+    stuck = breakaway = reversal = saturated = 0
+    for group in _groups(random_arms):
+        out = run_group(group, compiled=True)
+        for i, scenario in enumerate(group):
+            expected = simulate(scenario)
+            for name in ('x', 'v', 'khat', 'u'):
+                assert np.array_equal(getattr(out, name)[:, i, :], getattr(expected, name)), \
+                    (name, scenario.params['plant']['friction_law'])
+            for j in range(2):
+                v = expected.v[:, j]
+                rest = v == 0.0
+                stuck += bool(rest[1:].any())
+                breakaway += bool(np.any(rest[:-1] & ~rest[1:]))
+                signs = np.sign(v[v != 0.0])
+                reversal += bool(np.any(signs[1:] != signs[:-1]))
+            limit = scenario.params['plant']['effort_limit']
+            saturated += any(lim > 0.0 and np.any(np.abs(expected.u[:, j]) > lim)
+                             for j, lim in enumerate(limit))
+    assert min(stuck, breakaway, reversal) >= 10 and saturated >= 3, \
+        (stuck, breakaway, reversal, saturated)
+
+
+def test_compiled_arm_terms_equal_the_numpy_and_scalar_terms(monkeypatch):
+    rng = np.random.default_rng(7)
+    runs = 64
+    masses, lengths = rng.uniform(0.5, 20.0, (2, runs)), rng.uniform(0.1, 2.0, (2, runs))
+    gravity = rng.uniform(0.0, 9.81, runs)
+    k = batch_dynamics.arm_constants(masses[0], masses[1], lengths[0], lengths[1], gravity)
+    angles = rng.uniform(-50.0, 50.0, (2, runs))
+    speeds = rng.normal(0.0, 30.0, (2, runs))
+    speeds[:, ::5] = 0.0
+    got = batch_dynamics.arm_terms(k, angles[0], angles[1], speeds[0], speeds[1])
+    monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    numpy_terms = batch_dynamics.arm_terms(k, angles[0], angles[1], speeds[0], speeds[1])
+    for a, b in zip(got, numpy_terms):
+        assert np.array_equal(a, b)
+    for r in range(runs):
+        arm = ArmDynamics(masses=masses[:, r], lengths=lengths[:, r], gravity=gravity[r])
+        scalar = arm.terms(angles[:, r].tolist(), speeds[:, r].tolist())
+        assert [float(t[r]) for t in got] == list(scalar), r
+
+
+def test_arm_terms_of_scalars_or_unequal_rows_take_the_numpy_expressions():
+    k = batch_dynamics.arm_constants(np.ones(3), np.ones(3), np.ones(3), np.ones(3),
+                                     np.full(3, 9.81))
+    at_rest = batch_dynamics.arm_terms(k, np.zeros(3), np.ones(3), 0.0, 0.0)
+    moving = batch_dynamics.arm_terms(k, np.zeros(3), np.ones(3), np.zeros(3), np.zeros(3))
+    for a, b in zip(at_rest, moving):
+        assert np.array_equal(a, b)
+    # (1,) rows against (3,) constants broadcast in numpy; the loop would read past them
+    one = batch_dynamics.arm_terms(k, np.zeros(1), np.ones(1), np.zeros(1), np.zeros(1))
+    assert one[0].shape == (3,)
+
+
+def test_without_numba_the_numpy_plant_serves_and_asking_for_the_compiled_one_fails(
+        monkeypatch):
+    monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    scenarios = [load_scenario('fig5', duration=0.05)]
+    assert not build_group(scenarios)['plant'].compiled
+    with pytest.raises(compiled.UnavailableError, match='pip install numba'):
+        build_group(scenarios, compiled=True)
+    plant = build_group(scenarios, compiled=False)['plant']
+    arguments = BatchSubstepPlant._kernel_arguments(plant.arm, plant.friction, 1)
+    with pytest.raises(compiled.UnavailableError, match='the compiled arm step'):
+        arm_kernel.arm_steps(plant._th, plant._w, np.zeros((2, 1)), 0.0, 1e-4, 1, **arguments)
+
+
+@pytest.mark.parametrize('tau, want', [
+    # joint 1 alone slides (a2 = 200 - 100); both would give a1 = (1 (600 - 500) - 3 (200 -
+    # 100)) / 8 < 0 against its direction
+    ((600.0, 200.0), (0.0, 100.0)),
+    # joint 1 slides back; holding joint 0 would take 300 + 3 100 = 600 > 500: it is dragged
+    # forward, a = M^-1 (300 - 500, -200 + 100) = (12.5, -137.5)
+    ((300.0, -200.0), (12.5, -137.5)),
+    # joint 0 breaks away forward, then joint 1: together a1 = (1000 - 3 700) / 8 < 0, so
+    # joint 0 is held again (forward barred); it would take 1500 - 3 700 = -600: it slides
+    # backwards, a = M^-1 (1500 + 500, 800 - 100) = (-12.5, 737.5)
+    ((1500.0, 800.0), (-12.5, 737.5)),
+])
+def test_compiled_stick_slip_of_the_arm_from_rest(tau, want):
+    """
+    No gravity, th = 0, links 2 / 1 kg, 2 / 1 m: M = [[17, 3], [3, 1]]; kc = 500 / 100.
+
+    One 1 ms step from rest of two runs at once: the velocities are a dt (M and V change
+    little in 1 ms); a joint that stays stuck is exactly at rest.
+    """
+    sets = ['plant.kc=[500.0, 100.0]', 'plant.gravity=0.0', 'plant.initial_position=[0, 0]',
+            'plant.initial_velocity=[0, 0]', 'plant.link_masses=[2.0, 1.0]',
+            'plant.link_lengths=[2.0, 1.0]']
+    scenarios = [load_scenario('fig5', sets, duration=0.01)] * 2
+    plant = build_group(scenarios, compiled=True)['plant']
+    assert plant.compiled
+    plant.step(np.array([tau, tau]), 1_000_000)
+    for run in (0, 1):
+        assert plant.v[run].tolist() == [pytest.approx(a * 1e-3, rel=1e-5, abs=1e-300)
+                                         for a in want], run
