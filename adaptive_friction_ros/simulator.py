@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+from adaptive_friction_ros.core import compiled as compiled_code
 from adaptive_friction_ros.core.control import Controller, make_controller
 from adaptive_friction_ros.core.estimators import Estimator, make_estimator
 from adaptive_friction_ros.core.references import make_reference, Reference
@@ -47,19 +48,22 @@ class ClosedLoop:
         self._last_ns: int | None = None
 
     def run(self, steps: int, *, progress: Progress | None = None,
-            fast: bool = True) -> Trace:
+            fast: bool = True, compiled: bool | None = None) -> Trace:
         """
         Run ``steps`` steps and return their trace (row k = step k).
 
         A one-joint loop that :func:`~adaptive_friction_ros.fastloop.scalar_loop.scalar_loop`
         covers runs fused in plain floats (the same trace to the bit); ``fast=False``, or any
-        other loop, runs the general n-joint step below.
+        other loop, runs the general n-joint step below.  ``compiled`` (with ``fast``): the
+        arm plant's substeps compiled (:func:`sim_plant.arm_kernel.scalar_arm_step`, the same
+        bits; None: when numba is installed, False: in Python floats).
         """
         fused = scalar_loop(self) if fast else None
         if fused is not None:
             cols = fused.run(steps, progress=progress)
         else:
-            rows = self._run_general(steps, progress, fast)
+            rows = self._run_general(steps, progress, fast,
+                                     fast and compiled is not False and compiled_code.AVAILABLE)
         scn = self.scenario
         meta = {'estimator': self.estimator.label, 'controller': self.controller.label,
                 'reference': scn.params['reference'] if scn else None,
@@ -71,13 +75,14 @@ class ClosedLoop:
                          meta=meta, **{f: cols[f].reshape(-1, 1) for f in FIELDS})
         return Trace.from_rows(scenario=name, dt=dt, joints=joints, rows=rows, meta=meta)
 
-    def _run_general(self, steps: int, progress: Progress | None,
-                     fast: bool) -> dict[str, list]:
+    def _run_general(self, steps: int, progress: Progress | None, fast: bool,
+                     compiled: bool) -> dict[str, list]:
         """
         Step the four objects ``steps`` times; return the per-step rows.
 
         With ``fast``, the arm's estimator and controller run in their two-joint float forms
-        (:mod:`~adaptive_friction_ros.fastloop.arm_laws`, the same bits) where they cover them.
+        (:mod:`~adaptive_friction_ros.fastloop.arm_laws`, the same bits) where they cover them;
+        with ``compiled`` the arm plant's step too (numba imported only then).
         """
         plant, reference, estimator, controller = (self.plant, self.reference,
                                                    self.estimator, self.controller)
@@ -86,6 +91,10 @@ class ClosedLoop:
             (arm_estimator(estimator) or no_store[0], arm_controller(controller) or no_store[1])
             if fast else no_store)
         sample, step = reference.sample, plant.step
+        if compiled and getattr(plant, '_arm', False):
+            from sim_plant.arm_kernel import scalar_arm_step
+
+            step = scalar_arm_step(plant) or step
         dt_ns, last_ns = self.dt_ns, self._last_ns
         rows: dict[str, list] = {name: [] for name in ('t',) + FIELDS}
         at, ax, av, axd, avd, aad, akh, akc, au = (rows[n].append for n in rows)

@@ -12,7 +12,10 @@ the min of the same runs on the general n-joint path
 (``ClosedLoop.run(fast=False)``), and ``float_loop_min_s`` a plain float loop of fig3a's
 physics (the single-mass closed-form step with the same laws written inline), the floor to
 compare fig3a with (``float_loop_recorded_min_s``: the same loop keeping the trace's
-columns).  Timing only; the tests never assert on these numbers.
+columns).  ``numba``: its version when installed (the arm plant's substeps are then
+compiled: ``sim_plant.arm_kernel.scalar_arm_step``; the first fig5 run loads or compiles
+them, so its max is not a step cost).  Timing only; the tests never assert on these
+numbers.
 """
 
 from __future__ import annotations
@@ -112,6 +115,11 @@ def main(argv: list[str] | None = None) -> int:
                         help='runs per scenario (median; min reported too)')
     ns = parser.parse_args(argv)
     result = {'repeat': ns.repeat, 'python': sys.version.split()[0]}
+    try:
+        import numba
+        result['numba'] = numba.__version__
+    except ImportError:
+        result['numba'] = None
     result.update(measure('fig3a', ns.repeat))
     result.update(measure('fig5', ns.repeat))
     result.update(measure('fig6', ns.repeat))

@@ -3,8 +3,8 @@ The compiled arm plant and arm terms (numba) against the numpy batch and the sca
 
 :mod:`sim_plant.arm_kernel` is the scalar plant's arm step written as loops over runs and
 compiled; :func:`adaptive_friction_ros.core.batch_dynamics.arm_terms` has a compiled loop
-too.  Expected values come from the scalar plant (``simulate``, lists of floats) and from
-the numpy batch plant (``compiled=False``); the random settings cover every friction law,
+too.  Expected values come from the scalar plant's general code (``ClosedLoop.run(fast=False)``,
+lists of floats) and from the numpy batch plant (``compiled=False``); the random settings cover every friction law,
 viscous and Stribeck terms, saturation and 1, 4 or 10 substeps, and are checked to stick,
 break away and reverse, which the kernel's event loop and stick/slip test decide.
 """
@@ -17,7 +17,7 @@ from adaptive_friction_ros.batch.runner import plan
 from adaptive_friction_ros.core import batch_dynamics, compiled
 from adaptive_friction_ros.core.dynamics import ArmDynamics
 from adaptive_friction_ros.core.scenarios import load_scenario
-from adaptive_friction_ros.simulator import simulate
+from adaptive_friction_ros.simulator import build_closed_loop, simulate
 import numpy as np
 import pytest
 from sim_plant import arm_kernel
@@ -62,6 +62,15 @@ def _groups(scenarios: list) -> list[list]:
     return [[scenarios[i] for i in chunk] for chunk in plan(scenarios).chunks]
 
 
+def test_simulate_of_random_arms_steps_the_compiled_plant_to_the_bit(random_arms):
+    for scenario in random_arms[:12]:
+        got = build_closed_loop(scenario).run(scenario.steps, compiled=True)
+        assert np.array_equal(got.x, simulate(scenario).x)
+        expected = build_closed_loop(scenario).run(scenario.steps, compiled=False)
+        for name in ('x', 'v', 'khat', 'u', 'kc'):
+            assert np.array_equal(getattr(got, name), getattr(expected, name)), name
+
+
 def test_the_arm_plant_is_compiled_when_numba_is_installed():
     scenarios = [load_scenario('fig5')]
     assert build_group(scenarios)['plant'].compiled
@@ -78,13 +87,13 @@ def test_compiled_arm_plant_equals_the_numpy_plant_to_the_bit(random_arms):
             assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
 
 
-def test_compiled_arm_plant_equals_simulate_through_sticks_breakaways_and_reversals(
+def test_compiled_arm_plant_equals_the_general_loop_through_sticks_and_reversals(
         random_arms):
     stuck = breakaway = reversal = saturated = 0
     for group in _groups(random_arms):
         out = run_group(group, compiled=True)
         for i, scenario in enumerate(group):
-            expected = simulate(scenario)
+            expected = build_closed_loop(scenario).run(scenario.steps, fast=False)
             for name in ('x', 'v', 'khat', 'u'):
                 assert np.array_equal(getattr(out, name)[:, i, :], getattr(expected, name)), \
                     (name, scenario.params['plant']['friction_law'])

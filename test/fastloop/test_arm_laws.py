@@ -2,8 +2,9 @@
 The arm's float forms equal the general n-joint code to the bit.
 
 Covered: the coupled Lyapunov update and computed torque
-(adaptive_friction_ros/fastloop/arm_laws.py) and the two-link substeps
-(sim_plant/arm_substep.py).
+(adaptive_friction_ros/fastloop/arm_laws.py), the two-link substeps in floats
+(sim_plant/arm_substep.py, ``compiled=False``) and compiled (``sim_plant.arm_kernel.
+scalar_arm_step``, with numba).
 
 The reference is the general path: ``ClosedLoop.run(fast=False)`` (the core objects' own
 update and compute) on a plant whose substeps are the general event loop (the instance's
@@ -45,12 +46,15 @@ def _general(scenario):
     return loop.run(scenario.steps, fast=False), loop
 
 
+@pytest.mark.parametrize('compiled', [False, True], ids=['floats', 'compiled'])
 @pytest.mark.parametrize('name, overrides, duration', CASES,
                          ids=[f'{c[0]}-{i}' for i, c in enumerate(CASES)])
-def test_the_arm_float_forms_equal_the_general_code(name, overrides, duration):
+def test_the_arm_float_forms_equal_the_general_code(name, overrides, duration, compiled):
+    if compiled:
+        pytest.importorskip('numba')
     scenario = load_scenario(name, overrides, duration=duration)
     loop = build_closed_loop(scenario)
-    fast = loop.run(scenario.steps)
+    fast = loop.run(scenario.steps, compiled=compiled)
     general, reference = _general(scenario)
     for field in ('t',) + FIELDS:
         a, b = getattr(fast, field), getattr(general, field)
@@ -62,6 +66,9 @@ def test_the_arm_float_forms_equal_the_general_code(name, overrides, duration):
             if key in b:
                 assert a[key] == b[key], (part, key)
     assert loop.plant.x == reference.plant.x and loop.plant.v == reference.plant.v
+    assert all(type(a) is float for a in loop.plant.x + loop.plant.v)
+    for key in ('t_ns', 'u_applied', 'saturated'):
+        assert getattr(loop.plant, key) == getattr(reference.plant, key), key
 
 
 def test_the_cases_reach_sticking_breakaway_and_reversal():
@@ -70,6 +77,25 @@ def test_the_cases_reach_sticking_breakaway_and_reversal():
     v = trace.v[:, 0]
     assert np.sum(v == 0.0) > 50                         # stuck for whole steps
     assert np.sum(np.diff(np.sign(v[v != 0.0])) != 0) >= 3   # reversals
+
+
+def test_the_compiled_arm_step_serves_only_a_bare_two_link_plant(monkeypatch):
+    pytest.importorskip('numba')
+    from adaptive_friction_ros.core import compiled
+    from sim_plant.arm_kernel import scalar_arm_step
+
+    assert scalar_arm_step(build_closed_loop(load_scenario('fig5', duration=0.1)).plant)
+    assert scalar_arm_step(build_closed_loop(load_scenario('fig6', duration=0.1)).plant) \
+        is None
+    # a sensor model wraps the plant: the wrapper's step is not the plant's
+    assert scalar_arm_step(build_closed_loop(load_scenario('fig5_encoder',
+                                                           duration=0.1)).plant) is None
+    spied = build_closed_loop(load_scenario('fig5', duration=0.1)).plant
+    spied.step = spied.step
+    assert scalar_arm_step(spied) is None
+    monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    assert scalar_arm_step(build_closed_loop(load_scenario('fig5', duration=0.1)).plant) \
+        is None
 
 
 def test_what_the_arm_forms_do_not_cover_keeps_the_core_methods():
