@@ -3,10 +3,11 @@ The compiled arm plant and arm terms (numba) against the numpy batch and the sca
 
 :mod:`sim_plant.arm_kernel` is the scalar plant's arm step written as loops over runs and
 compiled; :func:`adaptive_friction_ros.core.batch_dynamics.arm_terms` has a compiled loop
-too.  Expected values come from the scalar plant's general code (``ClosedLoop.run(fast=False)``,
-lists of floats) and from the numpy batch plant (``compiled=False``); the random settings cover every friction law,
-viscous and Stribeck terms, saturation and 1, 4 or 10 substeps, and are checked to stick,
-break away and reverse, which the kernel's event loop and stick/slip test decide.
+too.  Expected values come from the scalar plant's general code
+(``ClosedLoop.run(fast=False)``, lists of floats) and from the numpy batch plant
+(``compiled=False``); the random settings cover every friction law, viscous and Stribeck
+terms, saturation and 1, 4 or 10 substeps, and are checked to stick, break away and
+reverse, which the kernel's event loop and stick/slip test decide.
 """
 
 from __future__ import annotations
