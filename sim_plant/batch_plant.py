@@ -14,11 +14,14 @@ The same closed-form zero-order-hold step as :meth:`sim_plant.models.Plant._coul
 
 Every float operation is the scalar step's, in its order, so each run equals ``Plant`` to
 rounding.  The common case (moving on) is computed for all runs; the rarer stops and
-stuck joints are computed on their index subset only.
+stuck joints are computed on their index subset only.  With numba installed the step is
+:func:`sim_plant.coulomb_kernel.coulomb_steps` instead (the scalar step compiled, as one
+loop; ``compiled=False`` keeps the numpy step).
 """
 
 from __future__ import annotations
 
+from adaptive_friction_ros.core import compiled as compiled_code
 from adaptive_friction_ros.core.batch_scalars import HALF, scalar, ZERO
 import numpy as np
 
@@ -35,10 +38,12 @@ class BatchCoulombPlant:
 
     ``mass`` (kg), ``kc`` (N), ``effort_limit`` (N, 0 = none), ``x0`` (m), ``v0`` (m/s) are
     broadcast to ``(runs, n)``.  State: ``x``, ``v``, ``u_applied`` (after saturation).
+    ``compiled``: the compiled step (None: when numba is installed; True: required, raises
+    ``UnavailableError`` without it; False: the numpy step).
     """
 
     def __init__(self, *, mass: np.ndarray, kc: np.ndarray, effort_limit: np.ndarray,
-                 x0: np.ndarray, v0: np.ndarray) -> None:
+                 x0: np.ndarray, v0: np.ndarray, compiled: bool | None = None) -> None:
         x0 = np.asarray(x0, dtype=float)
         if x0.ndim != 2:
             raise BatchPlantError(f'x0 must be (runs, joints), got shape {x0.shape}')
@@ -55,7 +60,19 @@ class BatchCoulombPlant:
         self._any_limit = bool(self._has_limit.any())
         self.shape = shape
         self._dt_ns, self._dt = None, None          # the step and dt as a 0-d array
+        if compiled and not compiled_code.AVAILABLE:
+            raise compiled_code.UnavailableError('the compiled Coulomb step')
+        self._steps = None
+        if compiled_code.AVAILABLE if compiled is None else compiled:
+            from sim_plant.coulomb_kernel import coulomb_steps     # imports numba: only now
+
+            self._steps = coulomb_steps
         self.reset()
+
+    @property
+    def compiled(self) -> bool:
+        """Return whether the steps are :func:`~sim_plant.coulomb_kernel.coulomb_steps`."""
+        return self._steps is not None
 
     def reset(self) -> None:
         """Return every run to its initial state."""
@@ -80,6 +97,11 @@ class BatchCoulombPlant:
             self.saturated = over
             if np.count_nonzero(over):
                 applied[over] = np.copysign(self.limit[over], applied[over])
+        if self._steps is not None:
+            self.x, self.v = self._steps(self.x, self.v, applied, self.kc, self.mass,
+                                         float(dt))
+            self.u_applied = applied
+            return
         x, v, m = self.x, self.v, self.mass
         # the branches not taken divide by zero: call under np.errstate(all='ignore')
         a = (applied - np.sign(v) * self.kc) / m

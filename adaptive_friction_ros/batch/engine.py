@@ -75,7 +75,7 @@ def run_group(scenarios: Sequence[Scenario], *, progress: Progress | None = None
     """
     Run scenarios of one batch key together; return their arrays.
 
-    ``compiled`` picks the arm plant's step (:func:`~adaptive_friction_ros.batch.groups.
+    ``compiled`` picks the plant's step (:func:`~adaptive_friction_ros.batch.groups.
     build_group`): the compiled one when numba is installed (None), numpy (False).
     """
     scenarios = list(scenarios)

@@ -141,7 +141,7 @@ def _plant(scenarios: Sequence[Scenario], arr, compiled: bool | None) -> Any:
         return BatchCoulombPlant(mass=arr('plant', 'mass'), kc=arr('plant', 'kc'),
                                  effort_limit=arr('plant', 'effort_limit'),
                                  x0=arr('plant', 'initial_position'),
-                                 v0=arr('plant', 'initial_velocity'))
+                                 v0=arr('plant', 'initial_velocity'), compiled=compiled)
 
     def per_run(key: str) -> np.ndarray:
         return np.asarray([s.params['plant'][key] for s in scenarios], dtype=float)
@@ -166,8 +166,9 @@ def build_group(scenarios: Sequence[Scenario], *,
     """
     Return the batch plant, reference, estimator and controller of runs with one key.
 
-    ``compiled``: the arm plant's compiled step (:mod:`sim_plant.arm_kernel`; None: when
-    numba is installed, False: the numpy substeps, True: required).
+    ``compiled``: the plant's compiled step (:mod:`sim_plant.arm_kernel` for the arm,
+    :mod:`sim_plant.coulomb_kernel` for plain Coulomb masses; None: when numba is
+    installed, False: the numpy steps, True: required).
     """
     keys = {batch_key(s) for s in scenarios}
     if len(keys) != 1 or None in keys:

@@ -147,6 +147,10 @@ def test_arm_terms_of_scalars_or_unequal_rows_take_the_numpy_expressions():
 def test_without_numba_the_numpy_plant_serves_and_asking_for_the_compiled_one_fails(
         monkeypatch):
     monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    masses = [load_scenario('fig3a', duration=0.05)]
+    assert not build_group(masses)['plant'].compiled
+    with pytest.raises(compiled.UnavailableError, match='the compiled Coulomb step'):
+        build_group(masses, compiled=True)
     scenarios = [load_scenario('fig5', duration=0.05)]
     assert not build_group(scenarios)['plant'].compiled
     with pytest.raises(compiled.UnavailableError, match='pip install numba'):
@@ -186,3 +190,60 @@ def test_compiled_stick_slip_of_the_arm_from_rest(tau, want):
     for run in (0, 1):
         assert plant.v[run].tolist() == [pytest.approx(a * 1e-3, rel=1e-5, abs=1e-300)
                                          for a in want], run
+
+
+def _mass_settings(rng: np.random.Generator) -> list[str]:
+    """Return fig3a overrides for the closed-form Coulomb plant: sticks, stops, limits."""
+    sets = [f'plant.kc={rng.uniform(0.0, 800.0)!r}', f'plant.mass={rng.uniform(0.2, 5.0)!r}',
+            f'plant.initial_velocity={float(rng.choice([0.0, rng.uniform(-2, 2)]))!r}',
+            f'reference.amplitude={rng.uniform(0.01, 1.5)!r}',
+            f'reference.shape={rng.choice(["sine", "square", "constant"])}',
+            f'estimator.k={rng.uniform(1.0, 300.0)!r}']
+    if rng.uniform() < 0.4:
+        sets.append(f'plant.effort_limit={rng.uniform(20.0, 600.0)!r}')
+    return sets
+
+
+def test_compiled_coulomb_plant_equals_the_numpy_plant_and_the_scalar_one():
+    rng = np.random.default_rng(11)
+    scenarios = [load_scenario('fig3a', _mass_settings(rng), duration=0.5) for _ in range(40)]
+    assert build_group(scenarios[:1])['plant'].compiled
+    stuck = breakaway = 0
+    for group in _groups(scenarios):
+        fast, slow = run_group(group, compiled=True), run_group(group, compiled=False)
+        for name in ('x', 'v', 'khat', 'u'):
+            assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
+        for i, scenario in enumerate(group):
+            expected = build_closed_loop(scenario).run(scenario.steps, fast=False)
+            assert np.array_equal(fast.x[:, i, :], expected.x)
+            assert np.array_equal(fast.v[:, i, :], expected.v)
+            rest = expected.v[:, 0] == 0.0
+            stuck += bool(rest[1:].any())
+            breakaway += bool(np.any(rest[:-1] & ~rest[1:]))
+    assert stuck >= 10 and breakaway >= 10, (stuck, breakaway)
+
+
+@pytest.mark.parametrize('x0, v0, u, kc, m, dt, want', [
+    # moving on: a = (30 - 50) / 2 = -10, no stop within 0.01 s from v = 1
+    (0.0, 1.0, 30.0, 50.0, 2.0, 0.01, (0.01 - 0.5 * 10 * 1e-4, 1.0 - 0.1)),
+    # stops at t_s = 1 / 50 = 0.02 (at x = 0.01) and |u| = 0 <= kc holds it
+    (0.0, 1.0, 0.0, 50.0, 1.0, 0.1, (0.01, 0.0)),
+    # from rest, |u| = 60 > 50 breaks away: a = 10 / 2
+    (1.0, 0.0, 60.0, 50.0, 2.0, 0.1, (1.0 + 0.5 * 5.0 * 0.01, 0.5)),
+    # from rest within kc: held exactly
+    (1.0, 0.0, -50.0, 50.0, 2.0, 0.1, (1.0, 0.0)),
+    # backwards at 1 m/s, u = 100: a = 150 until t_s = 1/150, then a = 50 for the rest
+    (0.0, -1.0, 100.0, 50.0, 1.0, 0.1,
+     (-0.5 / 150 + 25.0 * (0.1 - 1 / 150) ** 2, 50.0 * (0.1 - 1 / 150))),
+])
+def test_compiled_coulomb_step_has_the_closed_form_motion(x0, v0, u, kc, m, dt, want):
+    from sim_plant.coulomb_kernel import coulomb_steps
+
+    rows = [np.full((2, 3), value) for value in (x0, v0, u, kc, m)]
+    x, v = coulomb_steps(*rows, dt)
+    assert x.shape == v.shape == (2, 3)
+    assert x.tolist() == [[pytest.approx(want[0], rel=1e-12, abs=1e-15)] * 3] * 2
+    assert v.tolist() == [[pytest.approx(want[1], rel=1e-12, abs=1e-15)] * 3] * 2
+    # a joint-major (Fortran) input gives the same values in its own layout
+    fx, fv = coulomb_steps(*(np.asfortranarray(r) for r in rows), dt)
+    assert np.array_equal(fx, x) and np.array_equal(fv, v)
