@@ -1,10 +1,10 @@
 """
-The compiled arm plant and arm terms (numba) against the numpy batch and the scalar code.
+The compiled plants (numba) against the numpy batch plants and the scalar code.
 
 :mod:`sim_plant.arm_kernel` is the scalar plant's arm step written as loops over runs and
-compiled; :func:`adaptive_friction_ros.core.batch_dynamics.arm_terms` has a compiled loop
-too.  Expected values come from the scalar plant's general code
-(``ClosedLoop.run(fast=False)``, lists of floats) and from the numpy batch plant
+compiled, :mod:`sim_plant.coulomb_kernel` its Coulomb step (the compiled arm terms:
+test/core/test_arm_terms_loop.py).  Expected values come from the scalar plant's general
+code (``ClosedLoop.run(fast=False)``, lists of floats) and from the numpy batch plant
 (``compiled=False``); the random settings cover every friction law, viscous and Stribeck
 terms, saturation and 1, 4 or 10 substeps, and are checked to stick, break away and
 reverse, which the kernel's event loop and stick/slip test decide.
@@ -15,8 +15,7 @@ from __future__ import annotations
 from adaptive_friction_ros.batch.engine import run_group
 from adaptive_friction_ros.batch.groups import build_group
 from adaptive_friction_ros.batch.runner import plan
-from adaptive_friction_ros.core import batch_dynamics, compiled
-from adaptive_friction_ros.core.dynamics import ArmDynamics
+from adaptive_friction_ros.core import compiled
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.simulator import build_closed_loop, simulate
 import numpy as np
@@ -110,38 +109,6 @@ def test_compiled_arm_plant_equals_the_general_loop_through_sticks_and_reversals
                              for j, lim in enumerate(limit))
     assert min(stuck, breakaway, reversal) >= 10 and saturated >= 3, \
         (stuck, breakaway, reversal, saturated)
-
-
-def test_compiled_arm_terms_equal_the_numpy_and_scalar_terms(monkeypatch):
-    rng = np.random.default_rng(7)
-    runs = 64
-    masses, lengths = rng.uniform(0.5, 20.0, (2, runs)), rng.uniform(0.1, 2.0, (2, runs))
-    gravity = rng.uniform(0.0, 9.81, runs)
-    k = batch_dynamics.arm_constants(masses[0], masses[1], lengths[0], lengths[1], gravity)
-    angles = rng.uniform(-50.0, 50.0, (2, runs))
-    speeds = rng.normal(0.0, 30.0, (2, runs))
-    speeds[:, ::5] = 0.0
-    got = batch_dynamics.arm_terms(k, angles[0], angles[1], speeds[0], speeds[1])
-    monkeypatch.setattr(compiled, 'AVAILABLE', False)
-    numpy_terms = batch_dynamics.arm_terms(k, angles[0], angles[1], speeds[0], speeds[1])
-    for a, b in zip(got, numpy_terms):
-        assert np.array_equal(a, b)
-    for r in range(runs):
-        arm = ArmDynamics(masses=masses[:, r], lengths=lengths[:, r], gravity=gravity[r])
-        scalar = arm.terms(angles[:, r].tolist(), speeds[:, r].tolist())
-        assert [float(t[r]) for t in got] == list(scalar), r
-
-
-def test_arm_terms_of_scalars_or_unequal_rows_take_the_numpy_expressions():
-    k = batch_dynamics.arm_constants(np.ones(3), np.ones(3), np.ones(3), np.ones(3),
-                                     np.full(3, 9.81))
-    at_rest = batch_dynamics.arm_terms(k, np.zeros(3), np.ones(3), 0.0, 0.0)
-    moving = batch_dynamics.arm_terms(k, np.zeros(3), np.ones(3), np.zeros(3), np.zeros(3))
-    for a, b in zip(at_rest, moving):
-        assert np.array_equal(a, b)
-    # (1,) rows against (3,) constants broadcast in numpy; the loop would read past them
-    one = batch_dynamics.arm_terms(k, np.zeros(1), np.ones(1), np.zeros(1), np.zeros(1))
-    assert one[0].shape == (3,)
 
 
 def test_without_numba_the_numpy_plant_serves_and_asking_for_the_compiled_one_fails(
