@@ -105,13 +105,34 @@ def _forces(mode0, mode1, w0, w1, lev0, lev1, fr):
 
 
 @jit
+def _direction_bit(joint, direction):
+    """Return the bit of (joint, sgn(direction)) in _modes' ``undone``: 2 joint + (d < 0)."""
+    return 1 << (2 * joint + (1 if direction < 0.0 else 0))
+
+
+@jit
+def _worse(joint, held, static, undone, worst, worst_excess, worst_force):
+    """
+    Return (worst, excess, force) after a stuck joint holding ``held`` is compared.
+
+    The joint is the new worst when its excess |held| - static is the largest so far
+    (> 0) and it was not held again in held's direction (``undone``).
+    """
+    excess = abs(held) - static
+    blocked = held != 0.0 and (undone & _direction_bit(joint, held)) != 0
+    if excess > worst_excess and not blocked:
+        return joint, excess, held
+    return worst, worst_excess, worst_force
+
+
+@jit
 def _modes(k, th0, th1, w0, w1, tau0, tau1, lev0, lev1, fr):
     """
     Plant._modes for the arm: the motion signs (mode0, mode1), 0 for a joint left stuck.
 
     ``first``, ``second`` are the scalar test's list of joints set sliding, in order (-1:
-    none); ``undone`` its (joint, direction) pairs held again, a bit each: 1 << (2 joint +
-    (direction < 0)).  Scalars, not lists: nothing is allocated per call.
+    none); ``undone`` its (joint, direction) pairs held again, a bit each
+    (:func:`_direction_bit`).  Scalars, not lists: nothing is allocated per call.
     """
     mode0, mode1 = _sgn(w0), _sgn(w1)
     if mode0 != 0.0 and mode1 != 0.0:             # both slide: nothing to test
@@ -133,10 +154,10 @@ def _modes(k, th0, th1, w0, w1, tau0, tau1, lev0, lev1, fr):
                 break
         if wrong >= 0:
             if wrong == 0:
-                undone |= 1 << (1 if mode0 < 0.0 else 0)
+                undone |= _direction_bit(0, mode0)
                 mode0 = 0.0
             else:
-                undone |= 1 << (3 if mode1 < 0.0 else 2)
+                undone |= _direction_bit(1, mode1)
                 mode1 = 0.0
             if first == wrong:
                 first, second = second, -1
@@ -146,16 +167,12 @@ def _modes(k, th0, th1, w0, w1, tau0, tau1, lev0, lev1, fr):
         worst, worst_excess, worst_force = -1, 0.0, 0.0
         if mode0 == 0.0:
             held = tau0 - b1 - (0.0 + m11 * a0 + m12 * a1)
-            excess_i = abs(held) - stat0
-            blocked = held != 0.0 and (undone & (1 << (1 if held < 0.0 else 0))) != 0
-            if excess_i > worst_excess and not blocked:
-                worst, worst_excess, worst_force = 0, excess_i, held
+            worst, worst_excess, worst_force = _worse(0, held, stat0, undone, worst,
+                                                      worst_excess, worst_force)
         if mode1 == 0.0:
             held = tau1 - b2 - (0.0 + m12 * a0 + m22 * a1)
-            excess_i = abs(held) - stat1
-            blocked = held != 0.0 and (undone & (1 << (3 if held < 0.0 else 2))) != 0
-            if excess_i > worst_excess and not blocked:
-                worst, worst_excess, worst_force = 1, excess_i, held
+            worst, worst_excess, worst_force = _worse(1, held, stat1, undone, worst,
+                                                      worst_excess, worst_force)
         if worst < 0:
             return mode0, mode1
         if worst == 0:
