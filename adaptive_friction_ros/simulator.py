@@ -55,7 +55,7 @@ class ClosedLoop:
         A one-joint loop that :func:`~adaptive_friction_ros.fastloop.scalar_loop.scalar_loop`
         covers runs fused in plain floats (the same trace to the bit); ``fast=False``, or any
         other loop, runs the general n-joint step below.  ``compiled`` (with ``fast``): the
-        arm plant's substeps compiled (:func:`sim_plant.arm_kernel.scalar_arm_step`, the same
+        arm plant's substeps compiled (:func:`sim_plant.arm_scalar_step.scalar_arm_step`, the same
         bits; None: when numba is installed, False: in Python floats).
         """
         fused = scalar_loop(self) if fast else None
@@ -92,7 +92,7 @@ class ClosedLoop:
             if fast else no_store)
         sample, step = reference.sample, plant.step
         if compiled and getattr(plant, '_arm', False):
-            from sim_plant.arm_kernel import scalar_arm_step
+            from sim_plant.arm_scalar_step import scalar_arm_step
 
             step = scalar_arm_step(plant) or step
         dt_ns, last_ns = self.dt_ns, self._last_ns

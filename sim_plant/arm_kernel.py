@@ -8,7 +8,7 @@ operations in the same order as the scalar plant (``ArmDynamics.terms``,
 ``Plant._modes``, ``Plant._rk2``, ``FrictionModel.level`` / ``kinetic``), so each run is
 the scalar plant's to the bit.  The numpy batch plant costs one interpreter call per array
 operation (about 80 a substep at 100 runs); this is one call a control step.
-:func:`scalar_arm_step` is the same for one scalar Plant (``simulate``'s fast path).
+:func:`sim_plant.arm_scalar_step.scalar_arm_step` runs it for one scalar Plant.
 
 numba is optional (``pip install numba``, :mod:`adaptive_friction_ros.core.compiled`):
 without it :class:`sim_plant.batch_substep.BatchSubstepPlant` keeps its numpy substeps.
@@ -21,15 +21,12 @@ Friction laws by code (:data:`LAWS`): 0 constant, 1 time-periodic, 2 position-pe
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Sequence
 
 from adaptive_friction_ros.core import compiled
 from adaptive_friction_ros.core.compiled import jit, UnavailableError
-from adaptive_friction_ros.core.signs import saturate
-from adaptive_friction_ros.core.timebase import seconds
 import numpy as np
 
-__all__ = ['arm_steps', 'LAWS', 'scalar_arm_step']
+__all__ = ['arm_steps', 'arm_steps_positional', 'LAWS']
 
 #: friction law name -> the code :func:`arm_steps` takes
 LAWS = {'constant': 0, 'time_periodic': 1, 'position_periodic': 2}
@@ -212,8 +209,9 @@ def _midpoint(k, th0, th1, w0, w1, tau0, tau1, mode0, mode1, lev0, lev1, h, t_mi
 
 
 @jit
-def _arm_steps(th, w, tau, t0, h, substeps, law, arm, kc, visc, excess, vs, amp0, amp1,
-               switch, omega, harmonics, period):
+def arm_steps_positional(th, w, tau, t0, h, substeps, law, arm, kc, visc, excess, vs, amp0,
+                         amp1, switch, omega, harmonics, period):
+    """Do :func:`arm_steps`: the arguments in order, ``law`` a :data:`LAWS` code, no checks."""
     for r in range(th.shape[1]):
         k = (arm[0, r], arm[1, r], arm[2, r], arm[3, r], arm[4, r], arm[5, r], arm[6, r])
         # kc0, kc1, viscous0, viscous1, excess0, excess1, vs, amp0, amp1, switch, omega,
@@ -277,47 +275,5 @@ def arm_steps(th: np.ndarray, w: np.ndarray, tau: np.ndarray, t0: float, h: floa
     """
     if not compiled.AVAILABLE:
         raise UnavailableError('the compiled arm step')
-    _arm_steps(th, w, tau, float(t0), float(h), int(substeps), LAWS[law], arm, kc, viscous,
-               excess, vs, amp0, amp1, switch, omega, harmonics, period)
-
-
-def scalar_arm_step(plant: Any) -> Callable[[Sequence[float], int], None] | None:
-    """
-    Return ``step(u, dt_ns)``: ``plant.step`` of a two-link :class:`~sim_plant.models.Plant`.
-
-    The same step (saturation, ``substeps`` substeps from ``seconds(t_ns)``, the state
-    lists, ``t_ns``, ``u_applied``, ``saturated``) with the substeps compiled: one run of
-    :func:`arm_steps`.  None when ``plant`` is not a bare two-link Plant or numba is not
-    installed (the plant's own step serves then).
-    """
-    from sim_plant.models import Plant
-
-    if not compiled.AVAILABLE or type(plant) is not Plant or not plant._arm \
-            or 'step' in vars(plant):
-        return None
-    fr, k = plant.friction, plant.dynamics._k
-    rows = {name: np.array([[float(a)] for a in values])
-            for name, values in (('arm', k), ('kc', fr.kc), ('viscous', fr.viscous),
-                                 ('excess', fr.excess))}
-    one = {'vs': fr.vs, 'amp0': fr.time_amplitudes[0], 'amp1': fr.time_amplitudes[1],
-           'switch': fr.time_switch, 'omega': fr.time_omega, 'period': fr.position_period}
-    arguments = (LAWS[fr.law], rows['arm'], rows['kc'], rows['viscous'], rows['excess'],
-                 *(np.array([float(one[n])]) for n in ('vs', 'amp0', 'amp1', 'switch',
-                                                       'omega')),
-                 np.array([[float(b)] for b in fr.harmonics]).reshape(-1, 1),
-                 np.array([float(one['period'])]))
-    th, w, tau = np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1))
-    limits, substeps = plant.effort_limit, plant.substeps
-
-    def step(u: Sequence[float], dt_ns: int) -> None:
-        applied = [float(c) for c in u]
-        plant.saturated = saturate(applied, limits)
-        th[0, 0], th[1, 0] = plant.x
-        w[0, 0], w[1, 0] = plant.v
-        tau[0, 0], tau[1, 0] = applied
-        _arm_steps(th, w, tau, seconds(plant.t_ns), seconds(dt_ns) / substeps, substeps,
-                   *arguments)
-        plant.x, plant.v = th[:, 0].tolist(), w[:, 0].tolist()
-        plant.t_ns += dt_ns
-        plant.u_applied = applied
-    return step
+    arm_steps_positional(th, w, tau, float(t0), float(h), int(substeps), LAWS[law], arm, kc,
+                         viscous, excess, vs, amp0, amp1, switch, omega, harmonics, period)

@@ -3,7 +3,7 @@ The arm's float forms equal the general n-joint code to the bit.
 
 Covered: the coupled Lyapunov update and computed torque
 (adaptive_friction_ros/fastloop/arm_laws.py), the two-link substeps in floats
-(sim_plant/arm_substep.py, ``compiled=False``) and compiled (``sim_plant.arm_kernel.
+(sim_plant/arm_substep.py, ``compiled=False``) and compiled (``sim_plant.arm_scalar_step.
 scalar_arm_step``, with numba).
 
 The reference is the general path: ``ClosedLoop.run(fast=False)`` (the core objects' own
@@ -82,7 +82,7 @@ def test_the_cases_reach_sticking_breakaway_and_reversal():
 def test_the_compiled_arm_step_serves_only_a_bare_two_link_plant(monkeypatch):
     pytest.importorskip('numba')
     from adaptive_friction_ros.core import compiled
-    from sim_plant.arm_kernel import scalar_arm_step
+    from sim_plant.arm_scalar_step import scalar_arm_step
 
     assert scalar_arm_step(build_closed_loop(load_scenario('fig5', duration=0.1)).plant)
     assert scalar_arm_step(build_closed_loop(load_scenario('fig6', duration=0.1)).plant) \
