@@ -56,14 +56,14 @@ class ClosedLoop:
         covers runs fused in plain floats (the same trace to the bit); ``fast=False``, or any
         other loop, runs the general n-joint step below.  ``compiled`` (with ``fast``): the
         arm plant's substeps compiled (:func:`sim_plant.arm_scalar_step.scalar_arm_step`, the same
-        bits; None: when numba is installed, False: in Python floats).
+        bits; None: when numba is installed, False: in Python floats, True: required).
         """
         fused = scalar_loop(self) if fast else None
         if fused is not None:
             cols = fused.run(steps, progress=progress)
         else:
-            rows = self._run_general(steps, progress, fast,
-                                     fast and compiled is not False and compiled_code.AVAILABLE)
+            rows = self._run_general(steps, progress, fast, fast and compiled_code.wanted(
+                compiled, 'the compiled arm step'))
         scn = self.scenario
         meta = {'estimator': self.estimator.label, 'controller': self.controller.label,
                 'reference': scn.params['reference'] if scn else None,

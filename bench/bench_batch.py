@@ -31,18 +31,10 @@ sys.path.insert(0, str(REPO))
 
 from adaptive_friction_ros.batch.engine import run_group  # noqa: E402
 from adaptive_friction_ros.batch.groups import build_group  # noqa: E402
+from adaptive_friction_ros.core.compiled import version as numba_version  # noqa: E402
 from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
 from adaptive_friction_ros.simulator import simulate  # noqa: E402
 import numpy as np  # noqa: E402
-
-
-def numba_version() -> str | None:
-    """Return numba's version, None when it is not installed."""
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba.__version__
 
 
 def settings(runs: int) -> list:

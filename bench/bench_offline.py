@@ -32,6 +32,7 @@ import time
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from adaptive_friction_ros.core.compiled import version as numba_version  # noqa: E402
 from adaptive_friction_ros.core.scenarios import load_scenario  # noqa: E402
 from adaptive_friction_ros.simulator import build_closed_loop, simulate  # noqa: E402
 
@@ -115,11 +116,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='runs per scenario (median; min reported too)')
     ns = parser.parse_args(argv)
     result = {'repeat': ns.repeat, 'python': sys.version.split()[0]}
-    try:
-        import numba
-        result['numba'] = numba.__version__
-    except ImportError:
-        result['numba'] = None
+    result['numba'] = numba_version()
     result.update(measure('fig3a', ns.repeat))
     result.update(measure('fig5', ns.repeat))
     result.update(measure('fig6', ns.repeat))

@@ -26,7 +26,7 @@ from adaptive_friction_ros.core import compiled
 from adaptive_friction_ros.core.compiled import jit, UnavailableError
 import numpy as np
 
-__all__ = ['arm_steps', 'arm_steps_positional', 'LAWS']
+__all__ = ['arm_steps', 'kernel_arguments', 'LAWS']
 
 #: friction law name -> the code :func:`arm_steps` takes
 LAWS = {'constant': 0, 'time_periodic': 1, 'position_periodic': 2}
@@ -209,9 +209,8 @@ def _midpoint(k, th0, th1, w0, w1, tau0, tau1, mode0, mode1, lev0, lev1, h, t_mi
 
 
 @jit
-def arm_steps_positional(th, w, tau, t0, h, substeps, law, arm, kc, visc, excess, vs, amp0,
-                         amp1, switch, omega, harmonics, period):
-    """Do :func:`arm_steps`: the arguments in order, ``law`` a :data:`LAWS` code, no checks."""
+def _arm_steps(th, w, tau, t0, h, substeps, law, arm, kc, visc, excess, vs, amp0, amp1,
+               switch, omega, harmonics, period):
     for r in range(th.shape[1]):
         k = (arm[0, r], arm[1, r], arm[2, r], arm[3, r], arm[4, r], arm[5, r], arm[6, r])
         # kc0, kc1, viscous0, viscous1, excess0, excess1, vs, amp0, amp1, switch, omega,
@@ -258,22 +257,38 @@ def arm_steps_positional(th, w, tau, t0, h, substeps, law, arm, kc, visc, excess
         th[0, r], th[1, r], w[0, r], w[1, r] = th0, th1, w0, w1
 
 
+def _rows(values, runs: int) -> np.ndarray:
+    """Return ``values`` (one float or (runs,) row each) as a C-contiguous (len, runs) array."""
+    out = np.empty((len(values), runs))
+    for i, value in enumerate(values):
+        out[i] = value
+    return out
+
+
+def kernel_arguments(*, law: str, arm, kc, viscous, excess, vs, amp0, amp1, switch, omega,
+                     harmonics, period, runs: int) -> tuple:
+    """
+    Return the plant's constants as :func:`arm_steps` takes them, for ``runs`` runs.
+
+    ``arm``: the seven constants of :func:`~adaptive_friction_ros.core.batch_dynamics.
+    arm_constants`; ``kc``, ``viscous``, ``excess``: a value per joint; ``harmonics``: a
+    value per harmonic; ``vs``, ``amp0``, ``amp1``, ``switch``, ``omega``, ``period``: one
+    value.  Every value is a float (one plant) or a (runs,) row (the batch's runs).
+    """
+    one = [_rows([value], runs)[0] for value in (vs, amp0, amp1, switch, omega)]
+    return (LAWS[law], _rows(arm, runs), _rows(kc, runs), _rows(viscous, runs),
+            _rows(excess, runs), *one, _rows(harmonics, runs), _rows([period], runs)[0])
+
+
 def arm_steps(th: np.ndarray, w: np.ndarray, tau: np.ndarray, t0: float, h: float,
-              substeps: int, *, law: str, arm: np.ndarray, kc: np.ndarray,
-              viscous: np.ndarray, excess: np.ndarray, vs: np.ndarray, amp0: np.ndarray,
-              amp1: np.ndarray, switch: np.ndarray, omega: np.ndarray,
-              harmonics: np.ndarray, period: np.ndarray) -> None:
+              substeps: int, arguments: tuple) -> None:
     """
     Advance ``runs`` arms ``substeps`` substeps of ``h`` s from ``t0`` (s), in place.
 
     ``th``, ``w`` (2, runs) are the angles (rad) and velocities (rad/s), overwritten;
-    ``tau`` (2, runs) the applied (saturated) torques (N m), held.  ``arm`` (7, runs) holds
-    the constants of :func:`~adaptive_friction_ros.core.batch_dynamics.arm_constants`;
-    friction: ``kc``, ``viscous``, ``excess`` (2, runs), ``vs``, ``amp0``, ``amp1``,
-    ``switch``, ``omega``, ``period`` (runs,), ``harmonics`` (H, runs), all C-contiguous
-    float64.
+    ``tau`` (2, runs) the applied (saturated) torques (N m), held; all C-contiguous
+    float64.  ``arguments``: the plant's constants, from :func:`kernel_arguments`.
     """
     if not compiled.AVAILABLE:
         raise UnavailableError('the compiled arm step')
-    arm_steps_positional(th, w, tau, float(t0), float(h), int(substeps), LAWS[law], arm, kc,
-                         viscous, excess, vs, amp0, amp1, switch, omega, harmonics, period)
+    _arm_steps(th, w, tau, float(t0), float(h), int(substeps), *arguments)

@@ -15,7 +15,7 @@ from adaptive_friction_ros.core import compiled
 from adaptive_friction_ros.core.signs import saturate
 from adaptive_friction_ros.core.timebase import seconds
 import numpy as np
-from sim_plant.arm_kernel import arm_steps_positional, LAWS
+from sim_plant.arm_kernel import arm_steps, kernel_arguments
 
 __all__ = ['scalar_arm_step']
 
@@ -34,17 +34,12 @@ def scalar_arm_step(plant: Any) -> Callable[[Sequence[float], int], None] | None
     if not compiled.AVAILABLE or type(plant) is not Plant or not plant._arm \
             or 'step' in vars(plant):
         return None
-    fr, k = plant.friction, plant.dynamics._k
-    rows = {name: np.array([[float(a)] for a in values])
-            for name, values in (('arm', k), ('kc', fr.kc), ('viscous', fr.viscous),
-                                 ('excess', fr.excess))}
-    one = {'vs': fr.vs, 'amp0': fr.time_amplitudes[0], 'amp1': fr.time_amplitudes[1],
-           'switch': fr.time_switch, 'omega': fr.time_omega, 'period': fr.position_period}
-    arguments = (LAWS[fr.law], rows['arm'], rows['kc'], rows['viscous'], rows['excess'],
-                 *(np.array([float(one[n])]) for n in ('vs', 'amp0', 'amp1', 'switch',
-                                                       'omega')),
-                 np.array([[float(b)] for b in fr.harmonics]).reshape(-1, 1),
-                 np.array([float(one['period'])]))
+    fr = plant.friction
+    arguments = kernel_arguments(
+        law=fr.law, arm=plant.dynamics._k, kc=fr.kc, viscous=fr.viscous, excess=fr.excess,
+        vs=fr.vs, amp0=fr.time_amplitudes[0], amp1=fr.time_amplitudes[1],
+        switch=fr.time_switch, omega=fr.time_omega, harmonics=fr.harmonics,
+        period=fr.position_period, runs=1)
     th, w, tau = np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1))
     limits, substeps = plant.effort_limit, plant.substeps
 
@@ -54,8 +49,8 @@ def scalar_arm_step(plant: Any) -> Callable[[Sequence[float], int], None] | None
         th[0, 0], th[1, 0] = plant.x
         w[0, 0], w[1, 0] = plant.v
         tau[0, 0], tau[1, 0] = applied
-        arm_steps_positional(th, w, tau, seconds(plant.t_ns), seconds(dt_ns) / substeps,
-                             substeps, *arguments)
+        arm_steps(th, w, tau, seconds(plant.t_ns), seconds(dt_ns) / substeps, substeps,
+                  arguments)
         plant.x, plant.v = th[:, 0].tolist(), w[:, 0].tolist()
         plant.t_ns += dt_ns
         plant.u_applied = applied

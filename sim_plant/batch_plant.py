@@ -60,10 +60,8 @@ class BatchCoulombPlant:
         self._any_limit = bool(self._has_limit.any())
         self.shape = shape
         self._dt_ns, self._dt = None, None          # the step and dt as a 0-d array
-        if compiled and not compiled_code.AVAILABLE:
-            raise compiled_code.UnavailableError('the compiled Coulomb step')
         self._steps = None
-        if compiled_code.AVAILABLE if compiled is None else compiled:
+        if compiled_code.wanted(compiled, 'the compiled Coulomb step'):
             from sim_plant.coulomb_kernel import coulomb_steps     # imports numba: only now
 
             self._steps = coulomb_steps

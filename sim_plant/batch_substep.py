@@ -54,40 +54,23 @@ class BatchSubstepPlant:
         # the arm's substeps without events in fewer numpy calls (kc(x) takes the general loop)
         self._midpoint = None if arm is None or friction.depends_on_position else \
             ArmMidpoint(arm, friction, runs)
-        if compiled and not compiled_code.AVAILABLE:
-            raise compiled_code.UnavailableError('the compiled arm step')
         self._kernel = self._steps = None
-        if arm is not None and (compiled_code.AVAILABLE if compiled is None else compiled):
-            from sim_plant.arm_kernel import arm_steps      # imports numba: only now
+        if compiled_code.wanted(compiled, 'the compiled arm step') and arm is not None:
+            from sim_plant.arm_kernel import arm_steps, kernel_arguments    # imports numba
 
             self._steps = arm_steps
-            self._kernel = self._kernel_arguments(arm, friction, runs)
+            self._kernel = kernel_arguments(
+                law=friction.law, arm=arm, kc=friction.kc, viscous=friction.viscous,
+                excess=friction.excess, vs=friction.vs[0], amp0=friction.amp[0][0],
+                amp1=friction.amp[1][0], switch=friction.switch[0], omega=friction.omega[0],
+                harmonics=[h[0] for h in friction.harmonics], period=friction.period[0],
+                runs=runs)
         self.reset()
 
     @property
     def compiled(self) -> bool:
         """Return whether the steps are the compiled :func:`~sim_plant.arm_kernel.arm_steps`."""
         return self._steps is not None
-
-    @staticmethod
-    def _kernel_arguments(arm: ArmConstants, friction: BatchFriction,
-                          runs: int) -> dict[str, object]:
-        """Return arm_steps' keyword arguments: C-contiguous float64 rows over runs."""
-        def rows(a, shape):
-            return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), shape))
-
-        harmonics = np.stack([h[0] for h in friction.harmonics]) if friction.harmonics \
-            else np.zeros((0, runs))
-        return {'law': friction.law,
-                'arm': rows(np.stack([np.broadcast_to(c, (runs,)) for c in arm]), (7, runs)),
-                'kc': rows(friction.kc, (2, runs)), 'viscous': rows(friction.viscous, (2, runs)),
-                'excess': rows(friction.excess, (2, runs)), 'vs': rows(friction.vs[0], (runs,)),
-                'amp0': rows(friction.amp[0][0], (runs,)),
-                'amp1': rows(friction.amp[1][0], (runs,)),
-                'switch': rows(friction.switch[0], (runs,)),
-                'omega': rows(friction.omega[0], (runs,)),
-                'harmonics': rows(harmonics, harmonics.shape),
-                'period': rows(friction.period[0], (runs,))}
 
     def reset(self) -> None:
         """Return every run to its initial state at t = 0."""
@@ -128,7 +111,7 @@ class BatchSubstepPlant:
         if self._steps is not None:
             # new arrays every step: callers may keep the previous state (x, v are views)
             self._th, self._w = self._th.copy(), self._w.copy()
-            self._steps(self._th, self._w, applied, t0, h, self.substeps, **self._kernel)
+            self._steps(self._th, self._w, applied, t0, h, self.substeps, self._kernel)
             self.t_ns += dt_ns
             self._u = applied
             return

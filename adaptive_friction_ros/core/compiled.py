@@ -19,7 +19,7 @@ from __future__ import annotations
 import importlib.util
 from typing import Callable
 
-__all__ = ['AVAILABLE', 'jit', 'UnavailableError']
+__all__ = ['AVAILABLE', 'jit', 'UnavailableError', 'version', 'wanted']
 
 #: numba is installed: functions given to :func:`jit` are compiled.  Found, not imported
 #: (0.3 s): only the modules of compiled loops import it, and they are imported on first use.
@@ -31,6 +31,27 @@ class UnavailableError(RuntimeError):
 
     def __init__(self, what: str) -> None:
         super().__init__(f'{what} needs numba: python3 -m pip install numba')
+
+
+def wanted(compiled: bool | None, what: str) -> bool:
+    """
+    Return whether to run ``what`` compiled: a ``compiled=`` option resolved.
+
+    None: when numba is installed; False: never; True: required (raise
+    :class:`UnavailableError` naming ``what`` without numba).
+    """
+    if compiled and not AVAILABLE:
+        raise UnavailableError(what)
+    return AVAILABLE if compiled is None else bool(compiled)
+
+
+def version() -> str | None:
+    """Return the installed numba release (importing numba), or None without it."""
+    if not AVAILABLE:
+        return None
+    import numba
+
+    return numba.__version__
 
 
 def jit(function: Callable | None = None, *, inline: bool = False) -> Callable:

@@ -21,7 +21,6 @@ from adaptive_friction_ros.simulator import build_closed_loop, simulate
 import numpy as np
 import pytest
 from sim_plant import arm_kernel
-from sim_plant.batch_substep import BatchSubstepPlant
 
 numba = pytest.importorskip('numba')
 
@@ -123,9 +122,12 @@ def test_without_numba_the_numpy_plant_serves_and_asking_for_the_compiled_one_fa
     with pytest.raises(compiled.UnavailableError, match='pip install numba'):
         build_group(scenarios, compiled=True)
     plant = build_group(scenarios, compiled=False)['plant']
-    arguments = BatchSubstepPlant._kernel_arguments(plant.arm, plant.friction, 1)
+    fr = plant.friction
+    arguments = arm_kernel.kernel_arguments(
+        law=fr.law, arm=plant.arm, kc=fr.kc, viscous=fr.viscous, excess=fr.excess, vs=1.0,
+        amp0=0.0, amp1=0.0, switch=0.0, omega=0.0, harmonics=[], period=1.0, runs=1)
     with pytest.raises(compiled.UnavailableError, match='the compiled arm step'):
-        arm_kernel.arm_steps(plant._th, plant._w, np.zeros((2, 1)), 0.0, 1e-4, 1, **arguments)
+        arm_kernel.arm_steps(plant._th, plant._w, np.zeros((2, 1)), 0.0, 1e-4, 1, arguments)
 
 
 @pytest.mark.parametrize('tau, want', [

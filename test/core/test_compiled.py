@@ -8,6 +8,7 @@ The compiled loops themselves are tested against the numpy and scalar code they 
 from __future__ import annotations
 
 from adaptive_friction_ros.core import compiled
+import pytest
 
 
 def _plus_one(x):
@@ -30,3 +31,19 @@ def test_the_error_without_numba_names_the_part_and_the_install_command():
     error = compiled.UnavailableError('the compiled arm step')
     assert isinstance(error, RuntimeError)
     assert str(error) == 'the compiled arm step needs numba: python3 -m pip install numba'
+
+
+def test_a_compiled_option_resolves_to_numba_when_installed_and_refuses_without(monkeypatch):
+    monkeypatch.setattr(compiled, 'AVAILABLE', True)
+    assert compiled.wanted(None, 'x') is True and compiled.wanted(True, 'x') is True
+    assert compiled.wanted(False, 'x') is False
+    monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    assert compiled.wanted(None, 'x') is False and compiled.wanted(False, 'x') is False
+    with pytest.raises(compiled.UnavailableError, match='^the step needs numba'):
+        compiled.wanted(True, 'the step')
+    assert compiled.version() is None
+
+
+def test_the_version_is_numba_s_when_it_is_installed():
+    numba = pytest.importorskip('numba')
+    assert compiled.version() == numba.__version__

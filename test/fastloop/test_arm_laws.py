@@ -109,3 +109,14 @@ def test_what_the_arm_forms_do_not_cover_keeps_the_core_methods():
     assert arm_estimator(arm.estimator) is not None
     arm.estimator.update = arm.estimator.update          # an instance's own method: a spy
     assert arm_estimator(arm.estimator) is None
+
+
+def test_asking_simulate_for_the_compiled_arm_without_numba_is_an_error(monkeypatch):
+    from adaptive_friction_ros.core import compiled
+
+    monkeypatch.setattr(compiled, 'AVAILABLE', False)
+    scenario = load_scenario('fig5', duration=0.01)
+    with pytest.raises(compiled.UnavailableError, match='the compiled arm step'):
+        build_closed_loop(scenario).run(scenario.steps, compiled=True)
+    trace = build_closed_loop(scenario).run(scenario.steps)       # None: the floats serve
+    assert trace.x.shape == (scenario.steps, 2)
