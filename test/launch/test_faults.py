@@ -32,6 +32,10 @@ ROUNDS = 1000
 #: beside the graph's own ~5000.  Each costs every node that reads it ~0.1 ms of CPU;
 #: much faster floods load this 2-core machine enough to delay the loop itself.
 ROUND_S = 0.02
+#: lockstep's rounds: 1000 in 5 s, so they all land within its 16 s run (12-20 s of wall
+#: time here, shorter as lockstep gets faster; at ROUND_S the last rounds raced its end,
+#: 1 run of 4).  Lockstep waits for every message, so the flood slows it, never skews it.
+LOCKSTEP_ROUND_S = 0.005
 #: the input topics of each node (what it must count)
 SUBSCRIBED = {'estimator': ('joint_states', 'reference'),
               'controller': ('joint_states', 'reference', 'friction_estimate'),
@@ -39,7 +43,7 @@ SUBSCRIBED = {'estimator': ('joint_states', 'reference'),
 LIMIT = 300.0
 
 
-def _inject_during(launcher, ros_context, mode: str, *args):
+def _inject_during(launcher, ros_context, mode: str, *args, round_s: float = ROUND_S):
     proc = launcher.start(*args)
     injector = FaultInjector(ros_context, qos_mode=mode)
     errors = []
@@ -47,7 +51,7 @@ def _inject_during(launcher, ros_context, mode: str, *args):
     def inject() -> None:
         try:
             injector.wait_for_run(states=100, timeout_s=90.0)
-            injector.inject(ROUNDS, period_s=ROUND_S)
+            injector.inject(ROUNDS, period_s=round_s)
         except Exception as exc:  # noqa: B902 - reported by the test below
             errors.append(exc)
     thread = threading.Thread(target=inject)
@@ -89,7 +93,7 @@ def test_faults_change_nothing_in_lockstep(launcher, ros_context, tmp_path):
     out = tmp_path / 'out'
     sent, _ = _inject_during(launcher, ros_context, 'lockstep', '--scenario', 'fig3a',
                              '--mode', 'lockstep', '--duration', '16', '--out', out,
-                             '--no-plots')
+                             '--no-plots', round_s=LOCKSTEP_ROUND_S)
     _check_counts(out, sent)
     got = Trace.load(out / 'trace.npz')
     want = simulate(load_scenario('fig3a', duration=16.0))
