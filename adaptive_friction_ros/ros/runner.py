@@ -30,6 +30,7 @@ from adaptive_friction_ros.core.node_params import EXECUTORS
 from adaptive_friction_ros.core.params import SECTIONS
 from adaptive_friction_ros.core.paramspec import ParameterError
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
@@ -116,16 +117,33 @@ def spin(executor, nodes: Sequence, *, poll_s: float = 0.1) -> None:
     recorder empties its queues after a signal).  The nodes' fixed-rate cycles are woken
     by their steady-clock timers (:meth:`.LoopNode.create_cycle`), so the executor waits
     on its own queue; ``poll_s`` only bounds how long a signal waits to be seen.
+
+    Each poll ends by a steady-clock timer completing the poll's future, not by
+    ``spin_until_future_complete``'s timeout alone: the EventsExecutor checks its timeout
+    only when its queue runs dry, and a lockstep chain, where every callback publishes the
+    next message, keeps it full, so a signal was never seen (Ctrl-C did nothing while a
+    lockstep graph ran).
     """
-    never = Future()    # the executor runs callbacks natively until poll_s has passed
+    poll: list[Future] = [Future()]
+
+    def end_poll() -> None:
+        if not poll[0].done():
+            poll[0].set_result(None)
+    steady = Clock(clock_type=ClockType.STEADY_TIME)
+    timer = nodes[0].create_timer(poll_s, end_poll, clock=steady) if nodes else None
     polls = 0
-    with young_garbage_only():
-        while rclpy.ok() and not all(node.done for node in nodes):
-            executor.spin_until_future_complete(never, timeout_sec=poll_s)
-            polls += 1
-            # young generations every poll; now and then the objects kept since start-up
-            # too (the frozen start-up objects are never scanned)
-            gc.collect(2 if polls % _FULL_COLLECTION_POLLS == 0 else 1)
+    try:
+        with young_garbage_only():
+            while rclpy.ok() and not all(node.done for node in nodes):
+                poll[0] = Future()   # the executor runs callbacks natively until it is done
+                executor.spin_until_future_complete(poll[0], timeout_sec=poll_s)
+                polls += 1
+                # young generations every poll; now and then the objects kept since
+                # start-up too (the frozen start-up objects are never scanned)
+                gc.collect(2 if polls % _FULL_COLLECTION_POLLS == 0 else 1)
+    finally:
+        if timer is not None:
+            nodes[0].destroy_timer(timer)
 
 
 #: spin() collects every generation once per this many polls (about 10 s).

@@ -4,7 +4,8 @@
 What a user meets running it by hand: ``--help``, one-line errors for an unknown node, a
 scenario that does not exist and nodes that ask for different executors; and a composed
 realtime graph that moves with ``-r __ns:=``, runs the same nodes, topics and services as
-the separate executables (one process), converges, and stops cleanly on Ctrl-C.  (The
+the separate executables (one process), converges, and stops cleanly on Ctrl-C, in
+realtime and in the middle of a lockstep run.  (The
 lockstep equality with ``simulate`` on every executor is in test_lockstep.py.)
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import json
 import signal
+import subprocess
 
 from afr_graph import GraphProbe
 from afr_testing import (executable, node_names, one_error_line, REPO_ROOT, run_to_end,
@@ -86,6 +88,44 @@ def test_composed_graph_in_a_namespace_runs_and_stops(process_guard, node_env, r
     assert code == 0, output
     for name in LOOP_NODES:   # every node closed and said what it sent
         assert f'[{name}]: sent on exit' in output.replace('[composed7.', '['), output
+    assert 'Traceback' not in output, output
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_ctrl_c_stops_a_lockstep_graph_while_it_runs(process_guard, node_env, ros_context,
+                                                     tmp_path):
+    """
+    A composed lockstep graph stops on Ctrl-C in the middle of its run.
+
+    Each of its callbacks publishes the next message, so the executor's queue never runs
+    dry; the EventsExecutor checks its spin timeout only then, and the container used to
+    spin on at 100 % CPU until SIGKILL.
+    """
+    params = tmp_path / 'lockstep.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    mode: lockstep\n    use_sim_time: true\n'
+                      '/**/plant:\n  ros__parameters:\n    autostart: true\n')
+    proc = process_guard.popen([str(executable('container')), '--scenario', 'fig3e',
+                                '--ros-args', '--params-file', str(params)], env=node_env)
+    probe = GraphProbe(ros_context, listen=('diagnostics',))
+
+    def plant_cycles() -> int:
+        reports = probe.diagnostics.get('/plant', [])
+        return int(reports[-1][1]['cycles']) if reports else 0
+    try:   # the chain runs: the plant reports its steps
+        probe.wait(lambda: plant_cycles() > 1000, 60.0,
+                   f'the lockstep graph did not run: {sorted(probe.diagnostics)}')
+    finally:
+        probe.close()
+    proc.send_signal(signal.SIGINT)
+    try:
+        code = proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        pytest.fail('the container did not stop within 20 s of SIGINT')
+    output = process_guard.output(proc)
+    assert code == 0, output
+    for name in LOOP_NODES:
+        assert f'[{name}]: sent on exit' in output, output
     assert 'Traceback' not in output, output
 
 
