@@ -15,9 +15,12 @@ from __future__ import annotations
 import struct
 from typing import Sequence
 
-__all__ = ['ClockWriter', 'JointStateWriter', 'JointTrajectoryWriter', 'Float64MultiArrayWriter']
+__all__ = ['ClockWriter', 'JointStateWriter', 'JointTrajectoryWriter', 'Float64MultiArrayWriter',
+           'diagnostic_array']
 
 _TIME = struct.Struct('<iI')
+_UINT32 = struct.Struct('<I')
+_PADDING = (b'', b'\x00', b'\x00\x00', b'\x00\x00\x00')
 
 
 class _Layout:
@@ -153,3 +156,41 @@ class Float64MultiArrayWriter(_Writer):
     def pack(self, values: Sequence[float]) -> bytes:
         """Return the serialized message (``n`` values)."""
         return self._pack(None, values)
+
+
+def _put_string(buf: bytearray, text: str) -> None:
+    """Append a CDR string (uint32 length with the NUL, the UTF-8 bytes, the NUL)."""
+    data = text.encode('utf-8')
+    buf += _PADDING[-(len(buf) - 4) % 4]
+    buf += _UINT32.pack(len(data) + 1)
+    buf += data
+    buf += b'\x00'
+
+
+def diagnostic_array(stamp_ns: int, statuses: Sequence[tuple]) -> bytes:
+    """
+    Return a serialized diagnostic_msgs/DiagnosticArray (header frame id empty).
+
+    ``statuses``: per DiagnosticStatus ``(level, name, message, hardware_id, values)``,
+    ``level`` one byte (``DiagnosticStatus.OK`` ...) or an int 0-255, ``values`` a sequence
+    of ``(key, value)`` strings.  Its strings change from report to report, so there is no
+    template: the message is laid out whole, which is still a fraction of what building the
+    rclpy message objects and converting them costs (a 1 Hz report must not stall a 1 kHz
+    cycle: 0.4-0.9 ms before, bench/README.md).
+    """
+    buf = bytearray(b'\x00\x01\x00\x00')
+    buf += _TIME.pack(*divmod(stamp_ns, 1_000_000_000))
+    _put_string(buf, '')
+    buf += _PADDING[-(len(buf) - 4) % 4]
+    buf += _UINT32.pack(len(statuses))
+    for level, name, message, hardware_id, values in statuses:
+        buf += level if isinstance(level, bytes) else bytes((level,))
+        _put_string(buf, name)
+        _put_string(buf, message)
+        _put_string(buf, hardware_id)
+        buf += _PADDING[-(len(buf) - 4) % 4]
+        buf += _UINT32.pack(len(values))
+        for key, value in values:
+            _put_string(buf, key)
+            _put_string(buf, value)
+    return bytes(buf)

@@ -140,8 +140,8 @@ class ControllerNode(LoopNode):
                  'compensation_weight': self._weight, 'law': self.controller.law,
                  'latency_samples': n, 'watchdog_trips': self.watchdog_trips}
         if n:
-            extra['latency_p50_us'] = self._latency.percentile(50.0)
-            extra['latency_p99_us'] = self._latency.percentile(99.0)
+            p50, p99 = self._latency.percentiles(50.0, 99.0)
+            extra['latency_p50_us'], extra['latency_p99_us'] = p50, p99
         return level, message, extra
 
     # -- services and inputs -------------------------------------------------------------------

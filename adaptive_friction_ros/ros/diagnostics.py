@@ -17,9 +17,10 @@ import math
 import time
 from typing import Any, Callable
 
+from adaptive_friction_ros.core.cdr_writer import diagnostic_array
 from adaptive_friction_ros.core.timebase import NS_PER_S
 from adaptive_friction_ros.ros.histogram import WindowedHistogram
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -62,6 +63,7 @@ class LoopDiagnostics:
         self.status = status
         self.hardware_id = hardware_id
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._name = f'{node.get_fully_qualified_name()}: loop'
         self._timer = node.create_timer(1.0, self.publish,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -102,26 +104,30 @@ class LoopDiagnostics:
         if len(self._jitter):
             out['period_jitter_p99_us'] = self._jitter.percentile(99.0)
         if len(self._cost):
-            out['cycle_cost_p50_us'] = self._cost.percentile(50.0)
-            out['cycle_cost_p99_us'] = self._cost.percentile(99.0)
+            p50, p99 = self._cost.percentiles(50.0, 99.0)
+            out['cycle_cost_p50_us'], out['cycle_cost_p99_us'] = p50, p99
         for (topic, reason), count in sorted(self.rejected.items()):
             out[f'rejected {topic} {reason}'] = count
         return out
 
     def publish(self) -> None:
-        """Publish one DiagnosticArray (called by the 1 Hz timer)."""
+        """
+        Publish one DiagnosticArray (called by the 1 Hz timer).
+
+        Serialized here (:func:`~adaptive_friction_ros.core.cdr_writer.diagnostic_array`),
+        not built as rclpy message objects: the report runs inside the node's cycle thread
+        and took 0.4-0.9 ms as objects, long enough to delay a 1 kHz cycle.
+        """
         values = self.summary()
         self._report_cycles = self.cycles
         self._report_ns = time.monotonic_ns()
         level, message, extra = self.status()
         values.update(extra)
-        status = DiagnosticStatus(level=level, message=message, hardware_id=self.hardware_id,
-                                  name=f'{self.node.get_fully_qualified_name()}: loop')
-        status.values = [KeyValue(key=k, value=_text(v)) for k, v in values.items()
-                         if not (isinstance(v, float) and not math.isfinite(v))]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        self._pub.publish(msg)
+        pairs = [(k, _text(v)) for k, v in values.items()
+                 if not (isinstance(v, float) and not math.isfinite(v))]
+        self._pub.publish(diagnostic_array(self.node.get_clock().now().nanoseconds,
+                                           [(level, self._name, message, self.hardware_id,
+                                             pairs)]))
 
 
 def _text(value: Any) -> str:

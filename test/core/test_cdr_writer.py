@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from adaptive_friction_ros.bag.types import typestore
 from adaptive_friction_ros.core import cdr
-from adaptive_friction_ros.core.cdr_writer import (ClockWriter, Float64MultiArrayWriter,
+from adaptive_friction_ros.core.cdr_writer import (ClockWriter, diagnostic_array,
+                                                   Float64MultiArrayWriter,
                                                    JointStateWriter, JointTrajectoryWriter)
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -105,3 +106,23 @@ def test_a_float64_multi_array_is_labelled_joints_by_default():
     view = cdr.read_float64_multi_array(Float64MultiArrayWriter(2).pack([1.5, -2.0]))
     assert [(d.label, d.size, d.stride) for d in view.layout.dim] == [('joints', 2, 2)]
     assert view.layout.data_offset == 0 and view.data == (1.5, -2.0)
+
+
+levels = st.sampled_from([b'\x00', b'\x01', b'\x02', b'\x03', 0, 2, 127])
+key_values = st.lists(st.tuples(st.text(max_size=9), st.text(max_size=9)), max_size=6)
+statuses = st.lists(st.tuples(levels, st.text(max_size=9), st.text(max_size=9),
+                              st.text(max_size=9), key_values), max_size=3)
+
+
+@settings(max_examples=150, deadline=None)
+@given(stamp=stamps, statuses=statuses)
+def test_diagnostic_array_is_what_rosbags_writes(stamp, statuses):
+    status_type, key_value = T['diagnostic_msgs/msg/DiagnosticStatus'], T[
+        'diagnostic_msgs/msg/KeyValue']
+    want = rosbags(T['diagnostic_msgs/msg/DiagnosticArray'](header=header(stamp), status=[
+        status_type(level=level[0] if isinstance(level, bytes) else level, name=name,
+                    message=message, hardware_id=hardware_id,
+                    values=[key_value(key=k, value=v) for k, v in values])
+        for level, name, message, hardware_id, values in statuses]),
+        'diagnostic_msgs/msg/DiagnosticArray')
+    assert diagnostic_array(stamp, statuses) == want

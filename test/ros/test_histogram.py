@@ -57,3 +57,23 @@ def test_empty_and_bad_arguments():
         WindowedHistogram(window=0, bin_width=1.0, limit=10.0)
     with pytest.raises(ValueError):
         WindowedHistogram(window=4, bin_width=10.0, limit=5.0)
+
+
+def test_several_percentiles_in_one_pass():
+    rng = np.random.default_rng(11)
+    values = np.concatenate([rng.gamma(2.0, 40.0, 3000), [30000.0, 25000.0]])   # 2 outliers
+    rng.shuffle(values)
+    hist = WindowedHistogram(window=4096, bin_width=1.0, limit=20000.0)
+    for v in values:
+        hist.add(float(v))
+    qs = (99.99, 50.0, 99.0, 100.0, 10.0)             # any order, answered in that order
+    got = hist.percentiles(*qs)
+    for q, value in zip(qs[:3] + qs[4:], got[:3] + got[4:]):
+        want = _nearest_rank(values, q)
+        if want > 20000.0:
+            assert value == max(values)               # the last bin reports its largest
+        else:
+            assert want <= value <= want + 1.0, (q, value, want)
+    assert got[3] == 30000.0
+    assert WindowedHistogram(window=4, bin_width=1.0, limit=10.0).percentiles(50.0, 99.0) == \
+        [None, None]
