@@ -15,7 +15,9 @@ interpreters' worth of CPU.
 ``--params-file``; a params file keyed by node name gives each its own values).  With
 ``--scenario`` the scenario file is the first params file (later ones override it);
 ``ros2 run adaptive_friction_ros container --scenario fig3a`` runs fig3a in realtime until
-Ctrl-C.  ``launcher --compose`` runs one of these instead of one process per node.
+Ctrl-C.  ``launcher --compose`` runs one of these instead of one process per node; in
+lockstep it adds ``--observe FILE``, so the run's streams are read in this process
+(:mod:`.stream_tap`) rather than by the launcher's monitor in another.
 """
 
 from __future__ import annotations
@@ -40,6 +42,9 @@ options:
                         every node as the first params file
   --nodes LIST          comma-separated nodes to compose, from: {names}
                         (default: {default})
+  --observe FILE        also read the run's five streams in this process and write them
+                        to FILE on a call of observer/dump (what `launcher --compose`
+                        uses in lockstep; see adaptive_friction_ros.launch.stream_tap)
   --ros-args ...        ROS arguments for every node: -p NAME:=VALUE, --params-file FILE,
                         -r FROM:=TO (-r __ns:=/robot1 moves the whole graph)
 
@@ -95,14 +100,14 @@ def main(args: Sequence[str] | None = None) -> int:
     if '-h' in own or '--help' in own:
         print(USAGE.format(names=', '.join(NODE_NAMES), default=','.join(DEFAULT_NODES)))
         return 0
-    names, scenario = list(DEFAULT_NODES), None
+    names, scenario, observe = list(DEFAULT_NODES), None, None
     i = 0
     while i < len(own):
         opt = own[i]
-        if opt in ('--nodes', '--scenario') and i + 1 < len(own):
+        if opt in ('--nodes', '--scenario', '--observe') and i + 1 < len(own):
             value = own[i + 1]
             i += 2
-        elif opt.startswith(('--nodes=', '--scenario=')):
+        elif opt.startswith(('--nodes=', '--scenario=', '--observe=')):
             opt, value = opt.split('=', 1)
             i += 1
         else:
@@ -112,6 +117,10 @@ def main(args: Sequence[str] | None = None) -> int:
                 names = parse_nodes(value)
             except ValueError as exc:
                 return _error(str(exc))
+        elif opt == '--observe':
+            if not os.path.isdir(os.path.dirname(os.path.abspath(value))):
+                return _error(f'--observe {value}: its directory does not exist')
+            observe = value
         else:
             scenario = value
     if scenario is not None:
@@ -123,8 +132,13 @@ def main(args: Sequence[str] | None = None) -> int:
         ros_args = ['--params-file', str(path), *ros_args]
     from adaptive_friction_ros.ros.runner import run_nodes
     table = node_factories()
+    helpers = []
+    if observe is not None:
+        from adaptive_friction_ros.launch.stream_tap import StreamTap
+        helpers.append(lambda: StreamTap(observe))
     return run_nodes([table[n] for n in names],
-                     [os.path.basename(argv[0]) or 'container', '--ros-args', *ros_args])
+                     [os.path.basename(argv[0]) or 'container', '--ros-args', *ros_args],
+                     helpers=helpers)
 
 
 if __name__ == '__main__':

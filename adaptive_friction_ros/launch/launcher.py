@@ -6,9 +6,9 @@ no other graph with its node names is there (:meth:`.Monitor.intruders`), writes
 params file (:func:`~.runfile.write_run_params`), starts the recorder (when recording, first)
 and the four nodes from the install prefix, waits until the graph is connected, calls
 ``plant/start``, runs for the duration (lockstep: until the plant has done duration/dt
-steps) while watching the children and the graph, gathers the trace with the monitor, stops
-every child (the recorder last), and writes ``DIR/metrics.json``, ``DIR/trace.npz`` and the
-figures.
+steps) while watching the children and the graph, gathers the trace with the monitor (in
+composed lockstep from the container's :mod:`.stream_tap`), stops every child (the recorder
+last), and writes ``DIR/metrics.json``, ``DIR/trace.npz`` and the figures.
 
 Endings: :class:`~.children.LaunchError` with ``code`` 2 (refused: another graph, bad
 set-up) or 1 (a node died, the graph did not connect, the run stalled); KeyboardInterrupt
@@ -77,6 +77,7 @@ class Launcher:
         if executor is not None and executor not in EXECUTORS:
             raise ScenarioError(f'unknown executor {executor!r}; known: {", ".join(EXECUTORS)}')
         self.compose = bool(compose)
+        self.tap = self.compose and mode == 'lockstep'   # streams read in the container
         self.executor = executor
         self.external = external_nodes(external, NODES)   # waited for, not started
         self.started_nodes = tuple(n for n in NODES if n not in self.external)
@@ -91,10 +92,8 @@ class Launcher:
         self.namespace = normalize_namespace(namespace)
         self.out_dir = Path(out_dir or Path('out') / 'launcher' / self.scenario.name)
         self.record = Path(record) if record else None
-        self.connect_timeout_s = connect_timeout_s
-        self.stall_timeout_s = stall_timeout_s
-        self.plots = plots
-        self.echo = echo
+        self.connect_timeout_s, self.stall_timeout_s = connect_timeout_s, stall_timeout_s
+        self.plots, self.echo = plots, echo
         self.children: list[Child] = []
         self.recorder: Child | None = None
         self._stop_signal: int | None = None
@@ -144,8 +143,10 @@ class Launcher:
                 cmd += ['-p', 'use_sim_time:=true']
             self.recorder = self._spawn('recorder', cmd)
         if self.compose:   # one process, one executor (the recorder keeps its own)
-            cmd = [str(find_executable('container')), '--nodes', ','.join(self.started_nodes),
-                   *self._ros_args(), '--params-file', str(run_params)]
+            cmd = [str(find_executable('container')), '--nodes', ','.join(self.started_nodes)]
+            if self.tap:   # written on the monitor's request, read and removed by it
+                cmd += ['--observe', str(run_params.with_name('streams.npz'))]
+            cmd += [*self._ros_args(), '--params-file', str(run_params)]
             self.children.append(self._spawn('container', cmd))
             return
         for name in self.started_nodes:
@@ -195,8 +196,7 @@ class Launcher:
         from adaptive_friction_ros.launch.monitor import Monitor
 
         lock = RunLock(self.namespace)
-        holder = lock.acquire()
-        where = f'ROS domain {lock.domain}, namespace {lock.namespace}'
+        holder, where = lock.acquire(), f'ROS domain {lock.domain}, namespace {lock.namespace}'
         if holder is not None:
             raise LaunchError(f'another run holds {where} ({holder}); give this one its own '
                               '--namespace or ROS_DOMAIN_ID', code=2)
@@ -205,7 +205,7 @@ class Launcher:
         try:
             self._prioritize(0)  # the monitor's middleware threads inherit it
             monitor = Monitor(self.scenario, mode=self.mode, namespace=self.namespace,
-                              recording=self.record is not None)
+                              recording=self.record is not None, tap=self.tap)
             self._monitor = monitor
             self._refuse_other_graphs(monitor, where)
             self.start_children()
@@ -292,14 +292,14 @@ class Launcher:
     def _run_lockstep(self, monitor) -> None:
         steps = self.scenario.steps
         last, last_change = -1, time.monotonic()
-        while monitor.observed.complete_rows() < steps:
+        while monitor.complete_rows() < steps:
             self._spin_check(monitor)
-            rows = monitor.observed.complete_rows()
+            rows = monitor.complete_rows()
             if rows != last:
                 last, last_change = rows, time.monotonic()
             elif time.monotonic() - last_change > self.stall_timeout_s:
                 raise LaunchError(f'lockstep run stalled at step {rows} of {steps}: '
-                                  + monitor.observed.progress_text())
+                                  + monitor.progress_text())
 
     def _write(self, trace, timing: dict | None, wall: float, graph: dict) -> RunResult:
         from adaptive_friction_ros.core.metrics import compute_metrics

@@ -5,7 +5,10 @@ The launcher's in-process observer: graph readiness, intruders, and the run's me
 launcher owns SIGINT), in the run's namespace.  It subscribes raw (no deserialisation on
 the hot path) to ``joint_states``, ``reference``, ``friction_estimate``,
 ``effort_commands`` and ``plant/friction_truth``, polling them (no executor) into an
-:class:`~.observed.ObservedRun`, which gives the trace and the timing at the end.
+:class:`~.observed.ObservedRun`, which gives the trace and the timing at the end.  With
+``tap`` (composed lockstep) the container's :class:`~.stream_tap.StreamTap` reads them
+instead: the monitor follows its ``observer/progress`` and fetches its streams through
+``observer/dump`` (:meth:`Monitor.complete_rows`).
 
 :meth:`Monitor.intruders` names any node of this graph's names seen twice (another graph):
 the launcher refuses to start (or stops) rather than report another graph's numbers as its
@@ -15,20 +18,26 @@ injector, a tool): the launcher warns, and the trace keeps only messages the nod
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Callable
 
 from adaptive_friction_ros.core import topics
 from adaptive_friction_ros.core.scenarios import Scenario
+from adaptive_friction_ros.launch.children import LaunchError
 from adaptive_friction_ros.launch.observed import ObservedRun, TOPICS
 from adaptive_friction_ros.launch.runfile import node_name
+from adaptive_friction_ros.launch.stream_tap import (DUMP_SERVICE, PROGRESS_TOPIC,
+                                                     read_streams, StreamsError, TAP_NAME)
 from adaptive_friction_ros.ros.qos import observer_qos
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from sim_plant.plant_node import NOT_MATCHED
+from std_msgs.msg import Int64MultiArray
 from std_srvs.srv import Trigger
 
 __all__ = ['Monitor', 'GRAPH_NODES', 'MONITOR_NAME']
@@ -39,6 +48,8 @@ MONITOR_NAME = 'launcher_monitor'
 _UNKNOWN = '_NODE_NAME_UNKNOWN_'
 #: Poll period of the subscriptions, s (the reader queues hold STREAM_DEPTH messages).
 POLL_S = 0.001
+#: The tap's streams are fetched at most this often, s (only once in a clean run).
+FETCH_S = 0.5
 
 
 def _unused(_msg) -> None:  # the subscriptions are polled, never spun
@@ -49,11 +60,13 @@ class Monitor:
     """Observe a launched graph: readiness, start, intruders, and its messages."""
 
     def __init__(self, scenario: Scenario, *, mode: str, namespace: str = '',
-                 recording: bool = False) -> None:
+                 recording: bool = False, tap: bool = False) -> None:
         self.scenario = scenario
         self.mode = mode
         self.namespace = namespace
         self.recording = recording
+        #: The streams are read by the container's StreamTap, not here (compose, lockstep).
+        self.tap = tap
         self.context = Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         # subscriptions are polled (take_message: a few us per message, with the message
@@ -69,8 +82,16 @@ class Monitor:
         self.observed = ObservedRun(scenario, mode=mode, namespace=namespace,
                                     resolve=self.resolve)
         qos = observer_qos(mode)
-        self.subs = {key: self.node.create_subscription(cls, topic, _unused, qos, raw=True)
-                     for key, (topic, cls) in TOPICS.items()}
+        self.subs = {} if tap else {
+            key: self.node.create_subscription(cls, topic, _unused, qos, raw=True)
+            for key, (topic, cls) in TOPICS.items()}
+        #: The tap's message counts per stream (TOPICS order), from observer/progress.
+        self.tap_counts: list[int] = [0] * len(TOPICS)
+        self._tapped: list[int] | None = None       # the counts of the last dump read
+        self._next_fetch = 0.0
+        self._progress_sub = (self.node.create_subscription(
+            Int64MultiArray, PROGRESS_TOPIC, _unused, QoSProfile(depth=1)) if tap else None)
+        self.dump_client = self.control.create_client(Trigger, DUMP_SERVICE) if tap else None
         #: The last /diagnostics values of each node of this graph, by status name.
         self.diagnostics: dict[str, dict[str, str]] = {}
         self._diag_sub = self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS,
@@ -95,6 +116,11 @@ class Monitor:
                         break
                     add(key, taken[0], taken[1])
                     total += 1
+        if self._progress_sub is not None:
+            sub = self._progress_sub
+            with sub.handle:
+                while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
+                    self.tap_counts = [int(c) for c in taken[0].data]
         sub = self._diag_sub
         with sub.handle:
             while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
@@ -108,7 +134,7 @@ class Monitor:
     def _expected(self) -> dict[str, tuple[set, set]]:
         """Return topic -> (publisher nodes, subscriber nodes) the run needs."""
         rec = {'recorder'} if self.recording else set()
-        me = {MONITOR_NAME}
+        me = {TAP_NAME if self.tap else MONITOR_NAME}
         state_subs = {'estimator', 'controller'}
         if self.mode == 'realtime':
             state_subs.add('reference')  # it starts its clock at the first state
@@ -135,6 +161,8 @@ class Monitor:
             missing += [f'{name} -> {n}' for n in sorted(subs - have_s)]
         if not self.start_client.service_is_ready():
             missing.append(f'service {self.resolve("plant/start")}')
+        if self.dump_client is not None and not self.dump_client.service_is_ready():
+            missing.append(f'service {self.resolve(DUMP_SERVICE)}')
         self.missing = missing
         return not missing
 
@@ -213,6 +241,52 @@ class Monitor:
                                + (result.message if result is not None else 'no response'))
 
     # -- progress ---------------------------------------------------------------------------
+    def complete_rows(self) -> int:
+        """
+        Return how many trace rows have every message (:meth:`.ObservedRun.complete_rows`).
+
+        With the tap, the raw counts come from its progress; once they cover the run, its
+        streams are fetched (``observer/dump``, again only after new messages) and judged
+        here, as the monitor's own would be.
+        """
+        if not self.tap:
+            return self.observed.complete_rows()
+        counts = self.tap_counts
+        if min(counts) < self.scenario.steps:
+            return min(counts)
+        now = time.monotonic()
+        if counts != self._tapped and now >= self._next_fetch:
+            # each fetch stalls the container while it writes: at most every FETCH_S
+            self._tapped, self._next_fetch = list(counts), now + FETCH_S
+            self.fetch_tapped()
+        return self.observed.complete_rows()
+
+    def fetch_tapped(self, timeout_s: float = 30.0) -> None:
+        """Have the tap write its streams and hold them in :attr:`observed` (LaunchError)."""
+        future = self.dump_client.call_async(Trigger.Request())
+        deadline = time.monotonic() + timeout_s
+        while not future.done():
+            self.executor.spin_once(timeout_sec=0.01)
+            if time.monotonic() > deadline:
+                raise LaunchError(f'no usable trace: {self.resolve(DUMP_SERVICE)} did not '
+                                  'answer in time')
+        result = future.result()
+        if result is None or not result.success:
+            raise LaunchError(f'no usable trace: {self.resolve(DUMP_SERVICE)} failed: '
+                              + (result.message if result is not None else 'no response'))
+        try:
+            self.observed.load(*read_streams(result.message))
+            os.remove(result.message)
+        except (StreamsError, OSError) as exc:
+            raise LaunchError(f'no usable trace: {exc}') from None
+
+    def progress_text(self) -> str:
+        """Return the message counts per topic, one line."""
+        if not self.tap:
+            return self.observed.progress_text()
+        return ', '.join(f'{self.resolve(TOPICS[k][0])} {c}'
+                         for k, c in zip(TOPICS, self.tap_counts))
+
     def spin(self, timeout_s: float) -> None:
         """Process the incoming messages for about ``timeout_s`` seconds."""
         deadline = time.monotonic() + timeout_s

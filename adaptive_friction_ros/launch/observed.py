@@ -70,6 +70,14 @@ class ObservedRun:
         self.recv[key].append(info['received_timestamp'])
         self.sent[key].append(info['source_timestamp'])
 
+    def load(self, data: dict[str, list[bytes]], info: dict[str, dict[str, list[int]]]) -> None:
+        """Hold the streams a :class:`~.stream_tap.StreamTap` read (replacing these)."""
+        for key in TOPICS:
+            self.data[key] = list(data[key])
+            self.seq[key], self.recv[key], self.sent[key] = (
+                list(info[key][c]) for c in ('seq', 'recv', 'sent'))
+        self._usable = None
+
     def lost(self) -> dict[str, int]:
         """
         Return per topic how many messages never reached the monitor.

@@ -223,13 +223,17 @@ def run_node(node_cls: Callable, args: Sequence[str] | None = None, *, prog: str
     return run_nodes([node_cls], argv)
 
 
-def run_nodes(factories: Sequence[Callable], argv: Sequence[str]) -> int:
+def run_nodes(factories: Sequence[Callable], argv: Sequence[str], *,
+              helpers: Sequence[Callable] = ()) -> int:
     """
     Run the nodes ``factories`` make, in one process on one executor; return the exit code.
 
     ``argv`` is the process's command line (program name first); its ROS arguments apply
     to every node (a params file keyed by node name gives each its own section).  The
-    exit code is the first non-zero ``exit_code`` of the nodes, else 0.
+    exit code is the first non-zero ``exit_code`` of the nodes, else 0.  ``helpers`` make
+    objects that serve the nodes' run without being one of them (the container's
+    :class:`~adaptive_friction_ros.launch.stream_tap.StreamTap`): each has a ``control``
+    node spun on the same executor and a ``close()``; they do not decide when the run ends.
     """
     argv = list(argv)
     _, ros_args = _split(argv[1:])
@@ -254,11 +258,13 @@ def run_nodes(factories: Sequence[Callable], argv: Sequence[str]) -> int:
         return _error(f'ROS arguments {" ".join(ros_args)}: {str(exc).splitlines()[0]}')
     code = 0
     executor = None
+    extras: list = []
     try:
         for factory in factories:
             nodes.append(factory())
+        extras = [make() for make in helpers]
         executor = make_executor(executor_kind(nodes))
-        for node in nodes:
+        for node in nodes + [extra.control for extra in extras]:
             executor.add_node(node)
         if not stop:
             spin(executor, nodes)
@@ -276,6 +282,8 @@ def run_nodes(factories: Sequence[Callable], argv: Sequence[str]) -> int:
                     step()
                 except Exception:  # noqa: B902 - shutting down anyway
                     pass
+        for extra in extras:
+            extra.close()
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()

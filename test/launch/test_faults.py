@@ -8,7 +8,8 @@ empty trajectory, bytes that do not deserialise.  Every node
 counts each one it receives as rejected, with its reason (the "rejected on exit" line of
 its log), and keeps its last good input:
 
-* lockstep: the run is bit-identical to ``simulate`` (the faults change nothing at all);
+* lockstep, in separate processes and composed: the run is bit-identical to ``simulate``
+  (the faults change nothing at all);
 * realtime, with an effort limit: no non-finite or out-of-limit effort is ever published,
   and khat converges as in a clean run (the tracking figures of both runs are printed: on
   this shared machine they vary with its stalls more than with the faults).
@@ -75,7 +76,10 @@ def _check_counts(out_dir, sent, *, latest_wins: tuple[str, ...] = ()) -> None:
     reached the node, so it counts at most what was sent, and some of every kind.
     """
     for node, topics in SUBSCRIBED.items():
-        log = (out_dir / 'logs' / f'{node}.log').read_text()
+        own = out_dir / 'logs' / f'{node}.log'
+        log = own.read_text() if own.exists() else '\n'.join(   # composed: its lines
+            line for line in (out_dir / 'logs' / 'container.log').read_text().splitlines()
+            if f'[{node}]' in line)
         counted = rejected_on_exit(log)
         want = {key: n for key, n in sent.items() if key[0] in topics}
         assert want and sum(want.values()) >= ROUNDS, want
@@ -89,14 +93,19 @@ def _check_counts(out_dir, sent, *, latest_wins: tuple[str, ...] = ()) -> None:
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_faults_change_nothing_in_lockstep(launcher, ros_context, tmp_path):
+@pytest.mark.parametrize('graph, duration', [
+    ((), 16.0),
+    # composed, the streams read by the container's tap: faster, so a longer run keeps
+    # the 5 s of injection well inside it
+    (('--compose',), 30.0)], ids=['processes', 'composed'])
+def test_faults_change_nothing_in_lockstep(launcher, ros_context, tmp_path, graph, duration):
     out = tmp_path / 'out'
     sent, _ = _inject_during(launcher, ros_context, 'lockstep', '--scenario', 'fig3a',
-                             '--mode', 'lockstep', '--duration', '16', '--out', out,
-                             '--no-plots', round_s=LOCKSTEP_ROUND_S)
+                             '--mode', 'lockstep', '--duration', str(duration), '--out', out,
+                             '--no-plots', *graph, round_s=LOCKSTEP_ROUND_S)
     _check_counts(out, sent)
     got = Trace.load(out / 'trace.npz')
-    want = simulate(load_scenario('fig3a', duration=16.0))
+    want = simulate(load_scenario('fig3a', duration=duration))
     assert got.n_steps == want.n_steps
     for column in ('u', 'khat', 'x', 'v', 'xd'):
         assert np.array_equal(getattr(got, column), getattr(want, column)), column
