@@ -40,6 +40,7 @@ def test_help_lists_the_nodes_and_starts_nothing(process_guard, node_env):
     (['--nodes', 'plant,plant'], ['named twice']),
     (['--scenario', 'no_such_scenario'], ['no_such_scenario']),
     (['--frobnicate'], ['unknown argument', '--frobnicate']),
+    (['--observe', '/no/such/dir/streams.npz'], ['--observe', 'does not exist']),
 ])
 def test_bad_arguments_stop_with_one_line(process_guard, node_env, args, words):
     code, output = run_to_end(process_guard, node_env, [executable('container'), *args])
