@@ -77,3 +77,27 @@ def test_several_percentiles_in_one_pass():
     assert got[3] == 30000.0
     assert WindowedHistogram(window=4, bin_width=1.0, limit=10.0).percentiles(50.0, 99.0) == \
         [None, None]
+
+
+def test_a_sample_that_leaves_the_window_leaves_its_bin():
+    # the old and the new samples share one block of bins: only the bin counts tell them
+    # apart there, so a count not taken back on eviction shows in the percentiles
+    hist = WindowedHistogram(window=50, bin_width=1.0, limit=1000.0)
+    for _ in range(50):
+        hist.add(40.5)                            # bin 40 (block 0)
+    for _ in range(50):
+        hist.add(3.5)                             # bin 3 (block 0) pushes them all out
+    assert hist.percentiles(1.0, 50.0, 100.0) == [4.0, 4.0, 4.0]
+    for _ in range(25):
+        hist.add(40.5)
+    assert hist.percentiles(50.0, 51.0, 100.0) == [4.0, 41.0, 41.0]
+
+
+def test_the_nearest_rank_of_a_low_percentile_and_of_one_sample():
+    hist = WindowedHistogram(window=8, bin_width=1.0, limit=100.0)
+    hist.add(7.2)
+    assert hist.percentiles(0.0, 50.0, 100.0) == [8.0, 8.0, 8.0]
+    hist.add(2.1)                                 # rank max(1, ceil(q n / 100)) of 2
+    assert hist.percentiles(0.0, 50.0, 50.1, 100.0) == [3.0, 3.0, 8.0, 8.0]
+    hist.add(-5.0)                                # below 0: counted in the first bin
+    assert hist.percentile(0.0) == 1.0
