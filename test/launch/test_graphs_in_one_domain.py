@@ -26,14 +26,17 @@ def _metrics(out):
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.parametrize('mode, duration', [('lockstep', 2.0), ('realtime', 3.0)])
-def test_two_namespaces_run_side_by_side(launcher, tmp_path, mode, duration):
+@pytest.mark.parametrize('mode, duration, graph', [
+    ('lockstep', 2.0, ()), ('realtime', 3.0, ()),
+    ('lockstep', 2.0, ('--compose',))],     # each container's stream tap in its namespace
+    ids=['lockstep', 'realtime', 'lockstep-composed'])
+def test_two_namespaces_run_side_by_side(launcher, tmp_path, mode, duration, graph):
     runs = {}
     for ns, scenario in (('/r1', 'fig3a'), ('/r2', 'fig3e')):
         out = tmp_path / ns.strip('/')
         runs[ns] = (scenario, out, launcher.start(
             '--scenario', scenario, '--mode', mode, '--duration', duration,
-            '--namespace', ns, '--out', out, '--no-plots'))
+            '--namespace', ns, '--out', out, '--no-plots', *graph))
         if ns == '/r1':   # the second starts 1 s later, while the first comes up
             assert not wait_for(lambda: runs['/r1'][2].poll() is not None, timeout_s=1.0)
     for ns, (scenario, out, proc) in runs.items():
