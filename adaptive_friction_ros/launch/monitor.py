@@ -56,6 +56,16 @@ def _unused(_msg) -> None:  # the subscriptions are polled, never spun
     pass
 
 
+def _answer(client, wait_step: Callable[[], None], deadline: float, what: str):
+    """Call a Trigger service; ``wait_step()`` until it answers (RuntimeError past deadline)."""
+    future = client.call_async(Trigger.Request())
+    while not future.done():
+        wait_step()
+        if time.monotonic() > deadline:
+            raise RuntimeError(f'{what} did not answer in time')
+    return future.result()
+
+
 class Monitor:
     """Observe a launched graph: readiness, start, intruders, and its messages."""
 
@@ -223,12 +233,7 @@ class Monitor:
         self._calling = True
         try:
             while True:
-                future = self.start_client.call_async(Trigger.Request())
-                while not future.done():
-                    wait_step()
-                    if time.monotonic() > deadline:
-                        raise RuntimeError('plant/start did not answer in time')
-                result = future.result()
+                result = _answer(self.start_client, wait_step, deadline, 'plant/start')
                 if result is None or result.message != NOT_MATCHED:
                     break
                 if time.monotonic() > deadline:
@@ -263,19 +268,17 @@ class Monitor:
 
     def fetch_tapped(self, timeout_s: float = 30.0) -> None:
         """Have the tap write its streams and hold them in :attr:`observed` (LaunchError)."""
-        future = self.dump_client.call_async(Trigger.Request())
-        deadline = time.monotonic() + timeout_s
-        while not future.done():
-            self.executor.spin_once(timeout_sec=0.01)
-            if time.monotonic() > deadline:
-                raise LaunchError(f'no usable trace: {self.resolve(DUMP_SERVICE)} did not '
-                                  'answer in time')
-        result = future.result()
+        name = self.resolve(DUMP_SERVICE)
+        try:
+            result = _answer(self.dump_client, lambda: self.executor.spin_once(timeout_sec=0.01),
+                             time.monotonic() + timeout_s, name)
+        except RuntimeError as exc:
+            raise LaunchError(f'no usable trace: {exc}') from None
         if result is None or not result.success:
-            raise LaunchError(f'no usable trace: {self.resolve(DUMP_SERVICE)} failed: '
+            raise LaunchError(f'no usable trace: {name} failed: '
                               + (result.message if result is not None else 'no response'))
         try:
-            self.observed.load(*read_streams(result.message))
+            self.observed.load(read_streams(result.message))
             os.remove(result.message)
         except (StreamsError, OSError) as exc:
             raise LaunchError(f'no usable trace: {exc}') from None

@@ -37,7 +37,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-__all__ = ['ObservedRun', 'TOPICS', 'resume_arguments']
+__all__ = ['ObservedRun', 'StreamLog', 'TOPICS', 'resume_arguments']
 
 #: The observed streams: key -> (topic, message type).
 TOPICS = {'state': (topics.JOINT_STATES, JointState), 'ref': (topics.REFERENCE, JointTrajectory),
@@ -46,22 +46,18 @@ TOPICS = {'state': (topics.JOINT_STATES, JointState), 'ref': (topics.REFERENCE, 
           'truth': (topics.FRICTION_TRUTH, Float64MultiArray)}
 
 
-class ObservedRun:
-    """The streams of one run (see the module docstring)."""
+class StreamLog:
+    """Per stream of :data:`TOPICS`: the payloads and their message info, as taken."""
 
-    def __init__(self, scenario: Scenario, *, mode: str, namespace: str = '',
-                 resolve: Callable[[str], str] = str) -> None:
-        self.scenario = scenario
-        self.mode = mode
-        self.namespace = namespace
-        self.resolve = resolve
-        self.n = len(scenario.joints)
+    #: The message info kept per message: publication sequence number, reception and
+    #: source times (ns).
+    COLUMNS = ('seq', 'recv', 'sent')
+
+    def __init__(self) -> None:
         self.data: dict[str, list[bytes]] = {key: [] for key in TOPICS}
+        self.seq: dict[str, list[int]] = {key: [] for key in TOPICS}
         self.recv: dict[str, list[int]] = {key: [] for key in TOPICS}
         self.sent: dict[str, list[int]] = {key: [] for key in TOPICS}
-        self.seq: dict[str, list[int]] = {key: [] for key in TOPICS}
-        self.rejected: dict[str, int] = {}
-        self._usable: tuple[tuple[int, ...], int] | None = None
 
     def add(self, key: str, data: bytes, info: dict) -> None:
         """Keep one message of stream ``key`` with its message info."""
@@ -70,12 +66,31 @@ class ObservedRun:
         self.recv[key].append(info['received_timestamp'])
         self.sent[key].append(info['source_timestamp'])
 
-    def load(self, data: dict[str, list[bytes]], info: dict[str, dict[str, list[int]]]) -> None:
-        """Hold the streams a :class:`~.stream_tap.StreamTap` read (replacing these)."""
+    def counts(self) -> dict[str, int]:
+        """Return the number of messages received per stream."""
+        return {key: len(buf) for key, buf in self.data.items()}
+
+
+class ObservedRun(StreamLog):
+    """The streams of one run (see the module docstring)."""
+
+    def __init__(self, scenario: Scenario, *, mode: str, namespace: str = '',
+                 resolve: Callable[[str], str] = str) -> None:
+        super().__init__()
+        self.scenario = scenario
+        self.mode = mode
+        self.namespace = namespace
+        self.resolve = resolve
+        self.n = len(scenario.joints)
+        self.rejected: dict[str, int] = {}
+        self._usable: tuple[tuple[int, ...], int] | None = None
+
+    def load(self, log: StreamLog) -> None:
+        """Hold the streams of ``log`` (a :class:`~.stream_tap.StreamTap`'s), replacing these."""
         for key in TOPICS:
-            self.data[key] = list(data[key])
-            self.seq[key], self.recv[key], self.sent[key] = (
-                list(info[key][c]) for c in ('seq', 'recv', 'sent'))
+            self.data[key] = list(log.data[key])
+            for column in self.COLUMNS:
+                getattr(self, column)[key] = list(getattr(log, column)[key])
         self._usable = None
 
     def lost(self) -> dict[str, int]:
@@ -92,10 +107,6 @@ class ObservedRun:
             steps = np.diff(np.asarray(seq, dtype=np.int64)[order])
             out[self.resolve(TOPICS[key][0])] = int(np.sum(steps[steps > 1] - 1))
         return out
-
-    def counts(self) -> dict[str, int]:
-        """Return the number of messages received per stream."""
-        return {key: len(buf) for key, buf in self.data.items()}
 
     def complete_rows(self) -> int:
         """

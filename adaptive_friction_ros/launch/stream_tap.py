@@ -4,16 +4,16 @@
 The launcher's monitor reads every message of the five streams from its own process.  In
 lockstep it must read them reliably (rows pair by sequence number), and a reliable reader in
 another process costs each writer a shared-memory delivery, a wake-up and the reliable
-protocol's bookkeeping per message: measured on fig3e composed, the graph ran 1400-1950
-steps/s observed that way and 2100-2900 unobserved (bench/README.md, session 10).  With
+protocol's bookkeeping per message: measured on fig3e composed, the graph ran 1380-1950
+steps/s observed that way and 2100-2880 unobserved (bench/README.md, session 10).  With
 ``container --observe FILE`` (what ``launcher --compose`` passes in lockstep) the streams are
 read in the container's own process, where Fast DDS hands a message to a reader directly,
 and the launcher's monitor reads only this tap's progress:
 
 * the node ``observer`` holds the raw subscriptions (the monitor's topics and QoS); they are
-  never spun: ``observer_control``'s steady timer polls them every :data:`POLL_S` into an
-  :class:`~.observed.ObservedRun`'s lists, with each message's info (sequence number,
-  source and reception times);
+  never spun: ``observer_control``'s steady timer polls them every :data:`POLL_S` into a
+  :class:`~.observed.StreamLog` (the monitor's own store), with each message's info
+  (sequence number, source and reception times);
 * ``observer/progress`` (std_msgs/Int64MultiArray): the messages taken per stream, in
   :data:`~.observed.TOPICS` order, after each poll;
 * ``observer/dump`` (std_srvs/Trigger): writes every message taken so far to FILE
@@ -32,7 +32,7 @@ import os
 from pathlib import Path
 import zipfile
 
-from adaptive_friction_ros.launch.observed import TOPICS
+from adaptive_friction_ros.launch.observed import StreamLog, TOPICS
 from adaptive_friction_ros.ros.qos import observer_qos
 import numpy as np
 import rclpy
@@ -51,28 +51,26 @@ DUMP_SERVICE = 'observer/dump'
 #: Poll period of the subscriptions, s: up to ~60 messages a stream wait at 3000 steps/s,
 #: far below the reader's depth.
 POLL_S = 0.02
-_INFO = ('seq', 'recv', 'sent')
 
 
 class StreamsError(RuntimeError):
     """A streams file that cannot be read."""
 
 
-def write_streams(path: str | Path, data: dict[str, list[bytes]],
-                  info: dict[str, dict[str, list[int]]]) -> Path:
+def write_streams(path: str | Path, log: StreamLog) -> Path:
     """
-    Write the streams to ``path`` (.npz, replaced atomically); return the path.
+    Write the streams of ``log`` to ``path`` (.npz, replaced atomically); return the path.
 
     Per stream ``key``: ``key.bytes`` (the payloads, concatenated), ``key.sizes`` and the
-    int64 columns ``key.seq``, ``key.recv``, ``key.sent`` (``info[key]``).
+    int64 columns ``key.seq``, ``key.recv``, ``key.sent`` (:attr:`.StreamLog.COLUMNS`).
     """
     path = Path(path)
     arrays = {}
-    for key, payloads in data.items():
+    for key, payloads in log.data.items():
         arrays[f'{key}.bytes'] = np.frombuffer(b''.join(payloads), dtype=np.uint8)
         arrays[f'{key}.sizes'] = np.asarray([len(p) for p in payloads], dtype=np.int64)
-        for column in _INFO:
-            arrays[f'{key}.{column}'] = np.asarray(info[key][column], dtype=np.int64)
+        for column in log.COLUMNS:
+            arrays[f'{key}.{column}'] = np.asarray(getattr(log, column)[key], dtype=np.int64)
     tmp = path.with_name(path.name + '.tmp')
     with open(tmp, 'wb') as out:
         np.savez(out, **arrays)
@@ -80,22 +78,23 @@ def write_streams(path: str | Path, data: dict[str, list[bytes]],
     return path
 
 
-def read_streams(path: str | Path) -> tuple[dict[str, list[bytes]],
-                                            dict[str, dict[str, list[int]]]]:
-    """Return (data, info) as :func:`write_streams` took them (raise StreamsError)."""
+def read_streams(path: str | Path) -> StreamLog:
+    """Return the streams as :func:`write_streams` took them (raise StreamsError)."""
+    log = StreamLog()
     try:
         with np.load(path) as npz:
-            data, info = {}, {}
             for key in TOPICS:
                 raw = npz[f'{key}.bytes'].tobytes()
                 ends = np.cumsum(npz[f'{key}.sizes']).tolist()
-                data[key] = [raw[a:b] for a, b in zip([0] + ends[:-1], ends)]
-                info[key] = {c: npz[f'{key}.{c}'].tolist() for c in _INFO}
-                if any(len(info[key][c]) != len(data[key]) for c in _INFO):
-                    raise StreamsError(f'{path}: stream {key} has columns of unequal length')
+                log.data[key] = [raw[a:b] for a, b in zip([0] + ends[:-1], ends)]
+                for column in log.COLUMNS:
+                    values = getattr(log, column)[key] = npz[f'{key}.{column}'].tolist()
+                    if len(values) != len(log.data[key]):
+                        raise StreamsError(f'{path}: stream {key} has columns of unequal '
+                                           'length')
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise StreamsError(f'{path}: {exc}') from None
-    return data, info
+    return log
 
 
 class StreamTap:
@@ -103,8 +102,7 @@ class StreamTap:
 
     def __init__(self, output: str | Path) -> None:
         self.output = Path(output)
-        self.data: dict[str, list[bytes]] = {key: [] for key in TOPICS}
-        self.info = {key: {c: [] for c in _INFO} for key in TOPICS}
+        self.log = StreamLog()
         # subscriptions on a node no executor spins: taken by the timer, with their info
         self.node = rclpy.create_node(TAP_NAME)
         self.control = rclpy.create_node(f'{TAP_NAME}_control')
@@ -120,18 +118,13 @@ class StreamTap:
 
     def poll(self) -> int:
         """Take every waiting message; publish the counts if they changed; return how many."""
-        taken = 0
+        taken, add = 0, self.log.add
         for key, sub in self.subs.items():
-            data, info = self.data[key], self.info[key]
-            seq, recv, sent = info['seq'], info['recv'], info['sent']
             with sub.handle:
                 while (got := sub.handle.take_message(sub.msg_type, True)) is not None:
-                    data.append(got[0])
-                    seq.append(got[1]['publication_sequence_number'])
-                    recv.append(got[1]['received_timestamp'])
-                    sent.append(got[1]['source_timestamp'])
+                    add(key, got[0], got[1])
                     taken += 1
-        counts = [len(self.data[key]) for key in TOPICS]
+        counts = list(self.log.counts().values())
         if counts != self._published:
             self._published = counts
             self.progress.publish(Int64MultiArray(data=counts))
@@ -140,7 +133,7 @@ class StreamTap:
     def _on_dump(self, request, response):
         self.poll()
         try:
-            response.message = str(write_streams(self.output, self.data, self.info))
+            response.message = str(write_streams(self.output, self.log))
             response.success = True
         except OSError as exc:
             response.success, response.message = False, f'cannot write {self.output}: {exc}'

@@ -19,9 +19,9 @@ import numpy as np
 
 __all__ = ['WindowedHistogram', 'BLOCK']
 
-#: Bins per block of the coarse counts (a power of two: the block of bin b is b >> 6).
+#: Bins per block of the coarse counts (a power of two: the block of bin b is b >> _SHIFT).
 BLOCK = 64
-_SHIFT = 6
+_SHIFT = BLOCK.bit_length() - 1
 
 
 class WindowedHistogram:

@@ -1,11 +1,12 @@
 """
 The container's stream tap: the five streams read in the composed process (lockstep).
 
-The streams file keeps every payload and its message info as taken (round trip, damaged
-files refused with StreamsError); ``container --observe`` hands the streams of a running
-lockstep graph over on ``observer/dump``, each message once, in publication order, with the
-writers' sequence numbers; and ``launcher --compose`` in lockstep reads them from the tap:
-the graph shows ``observer`` as the streams' reader and not the launcher's monitor.
+A StreamLog written to a streams file comes back with every payload and its message info
+(round trip; damaged files refused with StreamsError); ``container --observe`` hands the
+streams of a running lockstep graph over on ``observer/dump``, each message once, in
+publication order, with the writers' sequence numbers; and ``launcher --compose`` in
+lockstep reads them from the tap: the graph shows ``observer`` as the streams' reader and
+not the launcher's monitor.
 (That the trace built from them equals ``simulate`` to the bit is test_lockstep.py's.)
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 import signal
 import subprocess
 
-from adaptive_friction_ros.launch.observed import TOPICS
+from adaptive_friction_ros.launch.observed import StreamLog, TOPICS
 from adaptive_friction_ros.launch.stream_tap import (read_streams, StreamsError,
                                                      write_streams)
 from adaptive_friction_ros.ros.messages import read_serialized, stamp_to_ns
@@ -25,28 +26,31 @@ import pytest
 from sensor_msgs.msg import JointState
 
 
-def _streams(rng):
-    data, info = {}, {}
+def _streams(rng) -> StreamLog:
+    log = StreamLog()
     for i, key in enumerate(TOPICS):
         n = i * 3            # the first stream is empty
-        data[key] = [rng.bytes(int(rng.integers(0, 40))) for _ in range(n)]
-        info[key] = {c: rng.integers(-2**62, 2**62, n).tolist() for c in ('seq', 'recv',
-                                                                          'sent')}
-    return data, info
+        for _ in range(n):
+            log.add(key, rng.bytes(int(rng.integers(0, 40))), {
+                name: int(rng.integers(-2**62, 2**62)) for name in (
+                    'publication_sequence_number', 'received_timestamp', 'source_timestamp')})
+    return log
+
+
+def _columns(log: StreamLog) -> dict:
+    return {c: getattr(log, c) for c in ('data', 'seq', 'recv', 'sent')}
 
 
 def test_streams_file_round_trip(tmp_path):
-    data, info = _streams(np.random.default_rng(3))
-    data['cmd'][1] = b''                                  # an empty payload keeps its place
-    path = write_streams(tmp_path / 'streams.npz', data, info)
+    log = _streams(np.random.default_rng(3))
+    log.data['cmd'][1] = b''                              # an empty payload keeps its place
+    path = write_streams(tmp_path / 'streams.npz', log)
     assert path.exists() and not (tmp_path / 'streams.npz.tmp').exists()
-    got_data, got_info = read_streams(path)
-    assert got_data == data and got_info == info
+    assert _columns(read_streams(path)) == _columns(log)
 
 
 def test_damaged_streams_files_are_refused(tmp_path):
-    data, info = _streams(np.random.default_rng(4))
-    path = write_streams(tmp_path / 'streams.npz', data, info)
+    path = write_streams(tmp_path / 'streams.npz', _streams(np.random.default_rng(4)))
     with pytest.raises(StreamsError, match='no_such'):
         read_streams(tmp_path / 'no_such.npz')
     truncated = tmp_path / 'truncated.npz'
@@ -93,12 +97,13 @@ def test_container_hands_over_every_message_of_a_running_lockstep_graph(
         assert proc.wait(timeout=20) == 0, process_guard.output(proc)
     except subprocess.TimeoutExpired:
         pytest.fail('the container did not stop on SIGINT')
-    data, info = read_streams(out)
+    log = read_streams(out)
+    data = log.data
     for i, key in enumerate(TOPICS):
         assert len(data[key]) >= seen[i], key             # everything counted is there
         # each message once, in publication order: the writer's numbers 1, 2, 3, ...
-        assert info[key]['seq'] == list(range(1, len(data[key]) + 1)), key
-        assert np.all(np.diff(info[key]['recv']) >= 0), key
+        assert log.seq[key] == list(range(1, len(data[key]) + 1)), key
+        assert np.all(np.diff(log.recv[key]) >= 0), key
     stamps = [stamp_to_ns(read_serialized(d, JointState).header.stamp) for d in data['state']]
     assert np.array_equal(np.diff(stamps), np.full(len(stamps) - 1, 1_000_000))
     # one command per state, answered before the next step (lockstep)
