@@ -55,15 +55,16 @@ class ClosedLoop:
         A one-joint loop that :func:`~adaptive_friction_ros.fastloop.scalar_loop.scalar_loop`
         covers runs fused in plain floats (the same trace to the bit); ``fast=False``, or any
         other loop, runs the general n-joint step below.  ``compiled`` (with ``fast``): the
-        arm plant's substeps compiled (:func:`sim_plant.arm_scalar_step.scalar_arm_step`, the same
-        bits; None: when numba is installed, False: in Python floats, True: required).
+        arm plant's substeps compiled (:func:`sim_plant.arm_scalar_step.scalar_arm_step`), and
+        a single mass's kc(t) substeps (:mod:`sim_plant.mass_kernel`), the same bits; None:
+        when numba is installed, False: in Python floats, True: required).
         """
-        fused = scalar_loop(self) if fast else None
+        fused = scalar_loop(self, compiled=fast and self._compiles(compiled)) if fast else None
         if fused is not None:
             cols = fused.run(steps, progress=progress)
         else:
-            rows = self._run_general(steps, progress, fast, fast and compiled_code.wanted(
-                compiled, 'the compiled arm step'))
+            rows = self._run_general(steps, progress, fast,
+                                     fast and self._compiles(compiled))
         scn = self.scenario
         meta = {'estimator': self.estimator.label, 'controller': self.controller.label,
                 'reference': scn.params['reference'] if scn else None,
@@ -74,6 +75,12 @@ class ClosedLoop:
             return Trace(scenario=name, joints=list(joints), dt=float(dt), t=cols['t'],
                          meta=meta, **{f: cols[f].reshape(-1, 1) for f in FIELDS})
         return Trace.from_rows(scenario=name, dt=dt, joints=joints, rows=rows, meta=meta)
+
+    def _compiles(self, compiled: bool | None) -> bool:
+        """Resolve ``compiled`` (:func:`~adaptive_friction_ros.core.compiled.wanted`)."""
+        what = 'the compiled arm step' if getattr(self.plant, '_arm', False) else \
+            'the compiled plant substeps'
+        return compiled_code.wanted(compiled, what)
 
     def _run_general(self, steps: int, progress: Progress | None, fast: bool,
                      compiled: bool) -> dict[str, list]:

@@ -13,8 +13,9 @@ the min of the same runs on the general n-joint path
 physics (the single-mass closed-form step with the same laws written inline), the floor to
 compare fig3a with (``float_loop_recorded_min_s``: the same loop keeping the trace's
 columns).  ``numba``: its version when installed (the arm plant's substeps are then
-compiled: ``sim_plant.arm_scalar_step.scalar_arm_step``; the first fig5 run loads or compiles
-them, so its max is not a step cost).  Timing only; the tests never assert on these
+compiled, ``sim_plant.arm_scalar_step.scalar_arm_step``, and fig6's kc(t) substeps and kc
+column, ``sim_plant.mass_kernel``; the first fig5 and fig6 runs load or compile them, so
+their max is not a step cost).  Timing only; the tests never assert on these
 numbers.
 """
 

@@ -9,7 +9,8 @@ performs the same floating-point operations in the same order as ``Plant.step`` 
 closed-form Coulomb step, or ``substeps`` midpoint substeps with located zero crossings and
 the exact stick/slip test :math:`|u| \le k_c + f_s` at rest), so its results are the
 plant's to the bit; it only drops the lists, the per-joint loops and the method calls that
-the general n-joint plant needs.  :func:`scalar_level` gives kc(t, x) the same way.
+the general n-joint plant needs.  :func:`scalar_level` gives kc(t, x) the same way, and
+:func:`scalar_kc_column` kc over a run's times where it does not depend on x.
 """
 
 from __future__ import annotations
@@ -18,10 +19,12 @@ import math
 from typing import Callable
 
 from adaptive_friction_ros.core.dynamics import MassDynamics
+import numpy as np
 from sim_plant.friction import FrictionModel
 from sim_plant.models import _MAX_EVENTS, Plant
 
-__all__ = ['ScalarPlantError', 'scalar_level', 'scalar_mass_step', 'covers']
+__all__ = ['ScalarPlantError', 'scalar_kc_column', 'scalar_level', 'scalar_mass_step',
+           'covers']
 
 Step = Callable[[float, float, float, int], tuple[float, float, float]]
 
@@ -53,8 +56,40 @@ def scalar_level(plant: Plant) -> Callable[[float, float], float]:
     return lambda t, x: kc
 
 
-def scalar_mass_step(plant: Plant, dt_ns: int) -> Step:
-    """Return the plain-float step of ``plant`` for periods of ``dt_ns`` ns (see above)."""
+def scalar_kc_column(plant: Plant, *,
+                     compiled: bool = False) -> Callable[[np.ndarray], np.ndarray] | None:
+    """
+    Return ``column(t)``: the joint's kc (N) at the times ``t`` (s, an array), in one call.
+
+    None where kc is taken step by step (:func:`scalar_level`): kc(x), and kc(t) unless
+    ``compiled`` (:func:`sim_plant.mass_kernel.compiled_time_levels`, the same bits).
+    """
+    fr = plant.friction
+    kc = fr.kc[0]
+    if fr.constant:
+        return lambda t: np.full(t.shape, kc)
+    if fr.law != 'time_periodic' or not compiled:
+        return None
+    from sim_plant.mass_kernel import compiled_time_levels
+
+    levels = compiled_time_levels()
+    law = (kc, *fr.time_amplitudes, fr.time_switch, fr.time_omega)
+
+    def column(t: np.ndarray) -> np.ndarray:
+        out = np.empty_like(t)
+        levels(t, out, *law)
+        return out
+    return column
+
+
+def scalar_mass_step(plant: Plant, dt_ns: int, *, compiled: bool = False) -> Step:
+    """
+    Return the plain-float step of ``plant`` for periods of ``dt_ns`` ns (see above).
+
+    ``compiled``: kc(t)'s moving substeps compiled by numba
+    (:func:`sim_plant.mass_kernel.compiled_moving_substeps`, the same bits; raises
+    ``UnavailableError`` without numba); the other laws are not compiled.
+    """
     if not covers(plant):
         raise ScalarPlantError('scalar_mass_step needs a one-joint single-mass Plant')
     m = plant.dynamics.mass
@@ -62,7 +97,7 @@ def scalar_mass_step(plant: Plant, dt_ns: int) -> Step:
     dt = dt_ns / 1_000_000_000
     if plant._closed_form:
         return _closed_form(m, plant.friction.kc[0], lim, dt)
-    return _substepped(plant, m, lim, dt)
+    return _substepped(plant, m, lim, dt, compiled)
 
 
 def _closed_form(m: float, kc: float, lim: float, dt0: float) -> Step:
@@ -85,7 +120,7 @@ def _closed_form(m: float, kc: float, lim: float, dt0: float) -> Step:
     return step
 
 
-def _substepped(plant: Plant, m: float, lim: float, dt: float) -> Step:
+def _substepped(plant: Plant, m: float, lim: float, dt: float, compiled: bool) -> Step:
     """Plant._substep for n = 1: midpoint substeps restarted at a located reversal."""
     fr = plant.friction
     level = scalar_level(plant)
@@ -119,8 +154,8 @@ def _substepped(plant: Plant, m: float, lim: float, dt: float) -> Step:
             return 1.0
         if w < 0.0:
             return -1.0
-        if not abs(tau) - (lev + exc) > 0.0:
-            return 0.0
+        if tau == 0.0 or not abs(tau) - (lev + exc) > 0.0:
+            return 0.0          # no force breaks away nowhere (sgn 0: a negative kc(t))
         mode = 1.0 if tau > 0.0 else -1.0
         # a breakaway that would accelerate against its direction is held by static friction
         return 0.0 if (tau - kinetic(mode, w, lev)) / m * mode < 0.0 else mode
@@ -152,7 +187,7 @@ def _substepped(plant: Plant, m: float, lim: float, dt: float) -> Step:
     if kc_of_x or exc or fr.law not in ('constant', 'time_periodic'):
         inline = None
     elif fr.law == 'time_periodic' and not b:
-        return _time_periodic(fr, m, lim, h, substeps, substep)
+        return _time_periodic(fr, m, lim, h, substeps, substep, compiled)
     else:
         inline = level
     half_h = 0.5 * h
@@ -180,67 +215,31 @@ def _substepped(plant: Plant, m: float, lim: float, dt: float) -> Step:
 
 
 def _time_periodic(fr: object, m: float, lim: float, h: float, substeps: int,
-                   substep: Callable[[float, float, float, float], tuple[float, float]]) -> Step:
+                   substep: Callable[[float, float, float, float], tuple[float, float]],
+                   compiled: bool) -> Step:
     r"""
     Return the step for kc(t) = kc + a sin(omega t) without a viscous term.
 
-    A moving substep is inline: :math:`a = (u - k_c(t_m) s) / m` at the midpoint time
-    :math:`t_m`, :math:`w_1 = w + h a`, :math:`\theta_1 = \theta + h (w + a h / 2)` (b w = +-0
-    changes no bit of a moving joint's result); a reversal or a joint at rest goes through
-    the full event loop ``substep``.
+    The moving substeps are :func:`sim_plant.mass_kernel.moving_substeps` (compiled with
+    ``compiled``): :math:`a = (u - k_c(t_m) s) / m` at the midpoint time :math:`t_m`,
+    :math:`w_1 = w + h a`, :math:`\theta_1 = \theta + h (w + a h / 2)` (b w = +-0 changes no
+    bit of a moving joint's result); a reversal or a joint at rest goes through the full
+    event loop ``substep``, and the moving substeps resume after it.
     """
-    kc = fr.kc[0]
-    a_early, a_late = fr.time_amplitudes
-    switch, omega, sin = fr.time_switch, fr.time_omega, math.sin
-    half_h = 0.5 * h
-    offsets = [j * h for j in range(substeps)]
-    first, last = offsets[0], offsets[-1]
+    from sim_plant import mass_kernel
 
-    def one_amplitude(x: float, v: float, u: float, t0: float,
-                      amp: float) -> tuple[float, float, float]:
-        """Take the step when every midpoint time is on one side of the switch (amp)."""
-        th, w = x, v
-        for jh in offsets:
-            if w > 0.0:
-                tm = t0 + jh + half_h
-                a = (u - (kc + amp * sin(omega * tm))) / m
-                w1 = w + h * a
-                if not w1 < 0.0:
-                    th, w = th + h * (w + half_h * a), w1
-                    continue
-            elif w < 0.0:
-                tm = t0 + jh + half_h
-                a = (u + (kc + amp * sin(omega * tm))) / m
-                w1 = w + h * a
-                if not w1 > 0.0:
-                    th, w = th + h * (w + half_h * a), w1
-                    continue
-            th, w = substep(th, w, u, t0 + jh)
-        return th, w, u
+    moving = mass_kernel.compiled_moving_substeps() if compiled else \
+        mass_kernel.moving_substeps
+    law = (fr.kc[0], *fr.time_amplitudes, fr.time_switch, fr.time_omega, m)
+    offsets = [j * h for j in range(substeps)]
 
     def step(x: float, v: float, u: float, t_ns: int) -> tuple[float, float, float]:
         if lim > 0.0 and abs(u) > lim:
             u = lim if u > 0.0 else -lim
         t0 = t_ns / 1_000_000_000
-        if t0 + last + half_h <= switch or t0 + first + half_h > switch:
-            return one_amplitude(x, v, u, t0, a_early if t0 + first + half_h <= switch
-                                 else a_late)
-        th, w = x, v
-        for jh in offsets:
-            if w > 0.0:
-                tm = t0 + jh + half_h
-                a = (u - (kc + (a_early if tm <= switch else a_late) * sin(omega * tm))) / m
-                w1 = w + h * a
-                if not w1 < 0.0:
-                    th, w = th + h * (w + half_h * a), w1
-                    continue
-            elif w < 0.0:
-                tm = t0 + jh + half_h
-                a = (u + (kc + (a_early if tm <= switch else a_late) * sin(omega * tm))) / m
-                w1 = w + h * a
-                if not w1 > 0.0:
-                    th, w = th + h * (w + half_h * a), w1
-                    continue
-            th, w = substep(th, w, u, t0 + jh)
+        th, w, j = moving(x, v, u, t0, 0, h, substeps, *law)
+        while j < substeps:
+            th, w = substep(th, w, u, t0 + offsets[j])
+            th, w, j = moving(th, w, u, t0, j + 1, h, substeps, *law)
         return th, w, u
     return step

@@ -48,7 +48,7 @@ class ScalarLoop:
         """Run ``steps`` steps; return the columns (``t`` and the Trace FIELDS), 1-D arrays."""
         loop = self.loop
         plant = loop.plant
-        ref, (est, est_store), (ctrl, ctrl_store), step, level, kc_fixed = self.parts
+        ref, (est, est_store), (ctrl, ctrl_store), step, level, kc_column = self.parts
         dt_ns, last_ns, t_ns = loop.dt_ns, loop._last_ns, plant.t_ns
         x, v, ua = plant.x[0], plant.v[0], plant.u_applied[0]
         t_first = t_ns
@@ -56,7 +56,7 @@ class ScalarLoop:
         ax, av, axd, avd, aad, akh, akc, au = (cols[n].append for n in _COLUMNS)
         every = max(1, steps // 20)
         report = progress is not None
-        varying = kc_fixed is None        # else the kc column is filled once, at the end
+        varying = kc_column is None       # else the kc column is filled once, at the end
         # dt = seconds(t_k - t_{k-1}): as ClosedLoop.run takes it at the first step, then
         # seconds(dt_ns) (integer ns: every later difference is dt_ns exactly)
         dt = 0.0 if last_ns is None else (t_ns - last_ns) / 1_000_000_000
@@ -88,16 +88,21 @@ class ScalarLoop:
             plant.saturated = lim > 0.0 and abs(u_last) > lim
         est_store()
         ctrl_store()
-        if not varying:
-            cols['kc'] = array('d', [kc_fixed]) * steps
         out = {name: np.frombuffer(col, dtype=float) for name, col in cols.items()}
         # t_k = seconds(t_0 + k dt_ns): integer ns below 2**53 divide to the same double
         out['t'] = (t_first + np.arange(steps, dtype=np.int64) * dt_ns) / 1_000_000_000
+        if not varying:
+            out['kc'] = kc_column(out['t'])
         return out
 
 
-def scalar_loop(loop: Any) -> ScalarLoop | None:
-    """Return the fused loop of ``loop`` (a ClosedLoop) when it covers its objects, else None."""
+def scalar_loop(loop: Any, *, compiled: bool = False) -> ScalarLoop | None:
+    """
+    Return the fused loop of ``loop`` (a ClosedLoop) when it covers its objects, else None.
+
+    ``compiled``: the plant's kc(t) substeps and kc column compiled (``scalar_mass_step``'s
+    and ``scalar_kc_column``'s option).
+    """
     if not scalar_mass.covers(loop.plant):
         return None
     ref = reference_step(loop.reference)
@@ -105,8 +110,6 @@ def scalar_loop(loop: Any) -> ScalarLoop | None:
     ctrl = controller_step(loop.controller)
     if ref is None or est is None or ctrl is None:
         return None
-    step = scalar_mass.scalar_mass_step(loop.plant, loop.dt_ns)
-    fr = loop.plant.friction
-    kc_fixed = fr.kc[0] if fr.constant else None
+    step = scalar_mass.scalar_mass_step(loop.plant, loop.dt_ns, compiled=compiled)
     return ScalarLoop(loop, (ref, est, ctrl, step, scalar_mass.scalar_level(loop.plant),
-                             kc_fixed))
+                             scalar_mass.scalar_kc_column(loop.plant, compiled=compiled)))

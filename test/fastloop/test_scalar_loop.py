@@ -53,6 +53,8 @@ CASES = [
     ('fig6', ['plant.effort_limit=[70.0]', 'controller.effort_limit=[65.0]',
               'estimator.effort_limit=[65.0]'], 3.0),            # anti-windup holds
     ('fig6', ['plant.viscous=[2.0]'], 2.0),
+    ('fig6', ['plant.kc=[5.0]', 'plant.kc_time_amplitudes=[8.0, 8.0]',   # kc(t) < 0 at rest
+              'reference.shape=[constant]'], 2.0),                     # with u = 0: held
     ('fig6', ['estimator.sign_mode=velocity', 'controller.sign_mode=velocity'], 2.0),
     ('fig6_gradient', [], 3.0),
     ('fig6_gradient', ['plant.effort_limit=[70.0]', 'controller.effort_limit=[65.0]',
@@ -76,11 +78,15 @@ def _assert_same(fast, general):
 
 @pytest.mark.parametrize('name, overrides, duration', CASES,
                          ids=[f'{c[0]}-{i}' for i, c in enumerate(CASES)])
-def test_fused_loop_equals_the_general_loop(name, overrides, duration):
+@pytest.mark.parametrize('compiled', [False, True], ids=['floats', 'compiled'])
+def test_fused_loop_equals_the_general_loop(name, overrides, duration, compiled):
+    """``compiled``: kc(t)'s moving substeps and kc column by numba (sim_plant.mass_kernel)."""
+    if compiled:
+        pytest.importorskip('numba')
     scenario = load_scenario(name, overrides, duration=duration)
     loop = build_closed_loop(scenario)
     assert scalar_loop(loop) is not None, 'the case should be covered'
-    _assert_same(loop.run(scenario.steps), _general(scenario))
+    _assert_same(loop.run(scenario.steps, compiled=compiled), _general(scenario))
 
 
 def test_the_cases_stick_break_away_reverse_and_saturate():
