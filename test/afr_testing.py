@@ -55,6 +55,23 @@ def offline_run(name: str, dt: float | None = None, overrides: tuple[str, ...] =
     return run_scenario(name, dt=dt, overrides=overrides)
 
 
+def level_at_least_zero(law: str, kc: float) -> list[str]:
+    """
+    Return plant overrides that keep a random kc's friction law at or above zero.
+
+    The paper's amplitudes (5, 25) and harmonics (5, 2, 1) where the smallest ``kc`` allows
+    them, else scaled down to it (core/friction_params.py refuses kc(t), kc(x) < 0).  Draws
+    no random number, so a generator's stream (and its cases) is the same as before.
+    """
+    if law == 'time_periodic':
+        return [f'plant.kc_time_amplitudes=[{min(5.0, kc)!r}, {min(25.0, kc)!r}]']
+    if law == 'position_periodic':
+        scale = min(1.0, 0.99 * kc / 6.3)       # (5, 2, 1) reach -6.300 (friction_params)
+        return [f'plant.kc_position_harmonics=[{5.0 * scale!r}, {2.0 * scale!r}, '
+                f'{1.0 * scale!r}]']
+    return []
+
+
 # --------------------------------------------------------------------------- install prefix
 def colcon_command() -> list[str]:
     """Return the command that runs colcon with this interpreter's environment."""

@@ -16,6 +16,7 @@ from dataclasses import replace
 import math
 from typing import Any, Mapping
 
+from adaptive_friction_ros.core.friction_params import check_friction_rules
 from adaptive_friction_ros.core.mujoco_params import (check_mujoco_rules, MODEL_SOURCE,
                                                       PLANT_BACKEND)
 from adaptive_friction_ros.core.node_params import (CONTROLLER_NODE, ESTIMATOR_NODE,
@@ -26,7 +27,6 @@ from adaptive_friction_ros.core.sensor_params import (check_sensor_rules, CONTRO
 
 __all__ = ['ParamSpec', 'ParameterError', 'SECTIONS', 'LOOP_SECTIONS', 'validate_section',
            'validate_value', 'check_section', 'spec_for', 'parse_override']
-
 
 _JOINTS = ParamSpec('joints', 'str[]', ['joint1'], 'Joint names, in the order of every array.',
                     read_only=True)
@@ -65,14 +65,14 @@ PLANT: tuple[ParamSpec, ...] = (
               'position_periodic (kc + sum b_i sin(2 pi i x / L), Fig. 8).',
               choices=('constant', 'time_periodic', 'position_periodic')),
     ParamSpec('kc_time_amplitudes', 'float[]', [5.0, 25.0],
-              'time_periodic: amplitude a before and after kc_time_switch, N.', 0.0, 1e6,
+              'time_periodic: amplitude a before and after kc_time_switch, N (<= kc).', 0.0, 1e6,
               length=2),
     ParamSpec('kc_time_switch', 'float', 4.0,
               'time_periodic: time at which the second amplitude applies, s.', 0.0, 1e9),
     ParamSpec('kc_time_omega', 'float', math.pi,
               'time_periodic: angular frequency w of kc(t), rad/s.', 0.0, 1e6),
-    ParamSpec('kc_position_harmonics', 'float[]', [5.0, 2.0, 1.0],
-              'position_periodic: amplitudes b_1, b_2, ... of the harmonics, N.', -1e6, 1e6),
+    ParamSpec('kc_position_harmonics', 'float[]', [5.0, 2.0, 1.0], 'position_periodic: '
+              'amplitudes b_1, b_2, ... of the harmonics, N (kc(x) >= 0).', -1e6, 1e6),
     ParamSpec('kc_position_period', 'float', 1.0,
               'position_periodic: spatial period L of kc(x), m.', 0.0, 1e6, positive=True),
     ParamSpec('viscous', 'float[]', [0.0], 'Viscous friction coefficient per joint, N s/m.',
@@ -263,11 +263,10 @@ def check_section(section: str, values: Mapping[str, Any]) -> None:
     """
     Apply the cross-parameter rules of one validated section (raise :class:`ParameterError`).
 
-    These are the rules the core objects would otherwise refuse at construction; the
-    scenario loader and a node's run-time parameter change apply the same ones.
+    These are the rules the core objects would otherwise refuse at construction (or run
+    with no meaning); the scenario loader and a node's parameter change apply the same ones.
     """
-    model = values.get('model')
-    if model == 'two_link' and len(values['joints']) != 2:
+    if values.get('model') == 'two_link' and len(values['joints']) != 2:
         raise ParameterError(f'{section}.model',
                              f'two_link needs exactly 2 joints, got {len(values["joints"])}')
     if section == 'estimator' and values['law'] == 'state_periodic' \
@@ -282,6 +281,7 @@ def check_section(section: str, values: Mapping[str, Any]) -> None:
                              f'joints of {section}.joints {values["joints"]}')
     check_sensor_rules(section, values)
     check_mujoco_rules(section, values)
+    check_friction_rules(section, values)
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:

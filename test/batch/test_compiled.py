@@ -18,6 +18,7 @@ from adaptive_friction_ros.batch.runner import plan
 from adaptive_friction_ros.core import compiled
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.simulator import build_closed_loop, simulate
+from afr_testing import level_at_least_zero
 import numpy as np
 import pytest
 from sim_plant import arm_kernel
@@ -29,8 +30,10 @@ LAWS = ['constant', 'time_periodic', 'position_periodic']
 
 def _arm_settings(rng: np.random.Generator) -> list[str]:
     """Return fig5 overrides: a friction law, kc, viscous, Stribeck, limits, motions."""
-    sets = [f'plant.friction_law={rng.choice(LAWS)}',
-            f'plant.kc=[{rng.uniform(0.0, 600.0)!r}, {rng.uniform(0.0, 200.0)!r}]',
+    law = rng.choice(LAWS)
+    kc = [rng.uniform(0.0, 600.0), rng.uniform(0.0, 200.0)]
+    sets = [f'plant.friction_law={law}', f'plant.kc=[{kc[0]!r}, {kc[1]!r}]',
+            *level_at_least_zero(law, min(kc)),
             f'plant.substeps={int(rng.choice([1, 4, 10]))}',
             f'plant.initial_velocity=[{float(rng.choice([0.0, rng.uniform(-1, 1)]))!r}, '
             f'{float(rng.choice([0.0, rng.uniform(-1, 1)]))!r}]',

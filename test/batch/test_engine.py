@@ -14,6 +14,7 @@ from adaptive_friction_ros.batch.groups import batch_key, fallback_reason
 from adaptive_friction_ros.batch.runner import plan, run_all
 from adaptive_friction_ros.core.scenarios import load_scenario
 from adaptive_friction_ros.simulator import simulate
+from afr_testing import level_at_least_zero
 import numpy as np
 import pytest
 
@@ -74,10 +75,12 @@ def _random_section4(rng: np.random.Generator) -> tuple[str, list[str]]:
     law = str(rng.choice(['gradient', 'periodic' if name == 'fig6' else 'state_periodic']))
     alpha, lam, mass = rng.uniform(3.0, 20.0), rng.uniform(3.0, 20.0), rng.uniform(0.5, 2.0)
     limit = float(rng.choice([0.0, rng.uniform(40.0, 200.0)]))
+    plant_mass, kc = rng.uniform(0.5, 2.0), rng.uniform(0.0, 100.0)
     sets = [f'estimator.law={law}', f'estimator.alpha={alpha!r}', f'controller.alpha={alpha!r}',
             f'estimator.lambda={lam!r}', f'controller.lambda={lam!r}',
             f'estimator.mass={mass!r}', f'controller.mass={mass!r}',
-            f'plant.mass={rng.uniform(0.5, 2.0)!r}', f'plant.kc={rng.uniform(0.0, 100.0)!r}',
+            f'plant.mass={plant_mass!r}', f'plant.kc={kc!r}',
+            *level_at_least_zero('time_periodic' if name == 'fig6' else 'position_periodic', kc),
             f'controller.effort_limit={limit!r}', f'estimator.effort_limit={limit!r}',
             f'estimator.gain_P={rng.uniform(10.0, 300.0)!r}',
             f'estimator.gradient_gain={rng.uniform(10.0, 300.0)!r}',
@@ -218,7 +221,8 @@ def _random_general(rng: np.random.Generator) -> tuple[str, list[str]]:
             sets.append(f'plant.viscous=[{rng.uniform(0.0, 20.0)!r}, 0.0]')
         return 'fig5', sets
     law = str(rng.choice(['time_periodic', 'position_periodic', 'constant']))
-    sets = [f'plant.friction_law={law}', f'plant.kc={rng.uniform(0.0, 300.0)!r}',
+    kc = rng.uniform(0.0, 300.0)
+    sets = [f'plant.friction_law={law}', f'plant.kc={kc!r}', *level_at_least_zero(law, kc),
             f'plant.viscous={float(rng.choice([0.0, rng.uniform(0.0, 30.0)]))!r}',
             f'plant.stribeck_excess={float(rng.choice([0.0, rng.uniform(0.0, 50.0)]))!r}',
             f'plant.stribeck_velocity={rng.uniform(0.005, 0.2)!r}',

@@ -105,8 +105,9 @@ def test_the_kc_column_is_the_friction_models_level():
 
 
 def _fig6_settings(rng: np.random.Generator) -> list[str]:
-    sets = [f'plant.kc=[{rng.uniform(0.0, 80.0)!r}]',
-            f'plant.kc_time_amplitudes=[{rng.uniform(0, 30)!r}, {rng.uniform(0, 40)!r}]',
+    kc = rng.uniform(0.0, 80.0)       # the amplitudes at most kc: kc(t) >= 0 (friction_params)
+    sets = [f'plant.kc=[{kc!r}]',
+            f'plant.kc_time_amplitudes=[{rng.uniform(0, kc)!r}, {rng.uniform(0, kc)!r}]',
             f'plant.kc_time_switch={rng.uniform(0.0, 1.0)!r}',
             f'plant.kc_time_omega={rng.uniform(0.5, 20.0)!r}',
             f'plant.substeps={int(rng.choice([1, 4, 10]))}',

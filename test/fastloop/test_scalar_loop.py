@@ -53,8 +53,6 @@ CASES = [
     ('fig6', ['plant.effort_limit=[70.0]', 'controller.effort_limit=[65.0]',
               'estimator.effort_limit=[65.0]'], 3.0),            # anti-windup holds
     ('fig6', ['plant.viscous=[2.0]'], 2.0),
-    ('fig6', ['plant.kc=[5.0]', 'plant.kc_time_amplitudes=[8.0, 8.0]',   # kc(t) < 0 at rest
-              'reference.shape=[constant]'], 2.0),                     # with u = 0: held
     ('fig6', ['estimator.sign_mode=velocity', 'controller.sign_mode=velocity'], 2.0),
     ('fig6_gradient', [], 3.0),
     ('fig6_gradient', ['plant.effort_limit=[70.0]', 'controller.effort_limit=[65.0]',
@@ -133,6 +131,26 @@ def test_the_fused_loop_leaves_the_objects_where_the_general_one_does(name):
                 continue
             assert a[key] == value, (part, key)
     assert loop._last_ns == general._last_ns
+
+
+@pytest.mark.parametrize('compiled', [False, True], ids=['floats', 'compiled'])
+def test_a_negative_kc_t_built_around_the_checks_holds_a_joint_under_no_force(compiled):
+    """
+    The parameter checks refuse kc(t) < 0; core objects built past them still agree.
+
+    kc(t) = 5 + 8 sin(pi t) < 0 for t in (1.22, 1.78) s, the joint at rest at its constant
+    target with u = 0: Plant._modes gives sgn(0) = 0 (held), and so must the fused plant.
+    """
+    if compiled:
+        pytest.importorskip('numba')
+    scenario = load_scenario('fig6', ['plant.kc=[5.0]', 'plant.kc_time_amplitudes=[5.0, 5.0]',
+                                      'reference.shape=[constant]'], duration=2.0)
+    loops = [build_closed_loop(scenario) for _ in range(2)]
+    for loop in loops:
+        loop.plant.friction.time_amplitudes = (8.0, 8.0)
+    fast = loops[0].run(scenario.steps, compiled=compiled)
+    _assert_same(fast, loops[1].run(scenario.steps, fast=False))
+    assert np.min(fast.kc) < -2.0 and np.all(fast.v == 0.0)
 
 
 def test_a_spy_or_a_subclass_falls_back_to_the_general_loop():
