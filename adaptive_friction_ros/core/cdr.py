@@ -19,7 +19,10 @@ the end of the header; a string is a uint32 length (counting its NUL), the UTF-8
 the NUL; a sequence is a uint32 count, then its elements.  Anything else (another
 encapsulation, a payload cut short, a string without its NUL) raises :class:`CdrError`,
 and the caller falls back to the generic deserialiser.  A count larger than the payload
-needs no check of its own: reading stops at the first element past its end.  No rclpy.
+needs no check of its own: reading stops at the first element past its end.  Given a
+``fields`` list, a reader appends the offsets of the values it read (the stamps and float64
+sequences) and of the alignment padding it skipped, from which :class:`~.cdr_layout.LayoutReader` reads the next message laid out
+the same way in one call.  No rclpy.
 """
 
 from __future__ import annotations
@@ -37,6 +40,12 @@ _ORDERS = {b'\x00\x01': '<', b'\x00\x00': '>'}
 _STRUCTS = {order: (struct.Struct(order + 'I'), struct.Struct(order + 'iI'),
                     struct.Struct(order + 'II'))
             for order in _ORDERS.values()}
+
+
+#: What a reader met beside the fixed bytes, in its order: (offset, struct code, items): a
+#: float64 sequence ``(offset, 'd', n)``, a Time ``(offset, 'iI', 2)``, alignment padding
+#: ``(offset, 'x', bytes)`` (whatever a writer left there: :mod:`.cdr_layout`).
+Fields = list[tuple[int, str, int]]
 
 
 class CdrError(ValueError):
@@ -111,6 +120,14 @@ def _begin(data: bytes) -> tuple[str, struct.Struct, struct.Struct, struct.Struc
     return (order, *_STRUCTS[order])
 
 
+def _align(pos: int, size: int, fields: Fields | None) -> int:
+    """Return ``pos`` aligned to ``size`` (4 or 8) from the header's end; record the pad."""
+    new = 4 + ((pos - 4 + size - 1) & -size)
+    if fields is not None and new > pos:
+        fields.append((pos, 'x', new - pos))
+    return new
+
+
 def _string(data: bytes, pos: int, u32: struct.Struct) -> tuple[str, int]:
     """Return (the string at ``pos``, the position after it); ``pos`` is 4-aligned."""
     (length,) = u32.unpack_from(data, pos)
@@ -124,37 +141,41 @@ def _string(data: bytes, pos: int, u32: struct.Struct) -> tuple[str, int]:
         raise CdrError(f'string at {pos} is not UTF-8 ({exc.reason})') from None
 
 
-def _strings(data: bytes, pos: int, u32: struct.Struct) -> tuple[list[str], int]:
+def _strings(data: bytes, pos: int, u32: struct.Struct,
+             fields: Fields | None) -> tuple[list[str], int]:
     """Return (the string sequence at ``pos``, the position after it)."""
-    pos = (pos + 3) & ~3
+    pos = _align(pos, 4, fields)
     (n,) = u32.unpack_from(data, pos)
     pos += 4
     out = []
     for _ in range(n):
-        pos = (pos + 3) & ~3
-        text, pos = _string(data, pos, u32)
+        text, pos = _string(data, _align(pos, 4, fields), u32)
         out.append(text)
     return out, pos
 
 
-def _doubles(data: bytes, pos: int, order: str,
-             u32: struct.Struct) -> tuple[tuple[float, ...], int]:
-    """Return (the float64 sequence at ``pos``, the position after it)."""
-    pos = (pos + 3) & ~3
+def _doubles(data: bytes, pos: int, order: str, u32: struct.Struct,
+             fields: Fields | None) -> tuple[tuple[float, ...], int]:
+    """Return (the float64 sequence at ``pos``, the position after it); record its field."""
+    pos = _align(pos, 4, fields)
     (n,) = u32.unpack_from(data, pos)
     pos += 4
-    if not n:
-        return (), pos
-    pos += 4 - pos % 8          # 8-aligned from the header's end (offset 4): pos % 8 == 4
+    if n:
+        pos = _align(pos, 8, fields)
     end = pos + 8 * n
     if end > len(data):
         raise CdrError(f'{n} doubles at {pos} overrun the payload of {len(data)} bytes')
-    return struct.unpack_from(f'{order}{n}d', data, pos), end
+    if fields is not None:
+        fields.append((pos, 'd', n))
+    return (struct.unpack_from(f'{order}{n}d', data, pos) if n else ()), end
 
 
-def _header(data: bytes, time: struct.Struct, u32: struct.Struct) -> tuple[Header, int]:
-    """Return (the Header that opens a payload, the position after it)."""
+def _header(data: bytes, time: struct.Struct, u32: struct.Struct,
+            fields: Fields | None) -> tuple[Header, int]:
+    """Return (the Header that opens a payload, the position after it); record its stamp."""
     sec, nanosec = time.unpack_from(data, 4)
+    if fields is not None:
+        fields.append((4, 'iI', 2))
     frame_id, pos = _string(data, 12, u32)
     return Header(Stamp(sec, nanosec), frame_id), pos
 
@@ -171,40 +192,42 @@ def read_clock(data: bytes) -> ClockView:
     return msg
 
 
-def read_joint_state(data: bytes) -> JointStateView:
+def read_joint_state(data: bytes, fields: Fields | None = None) -> JointStateView:
     """Return a sensor_msgs/JointState read from its CDR bytes (raise CdrError)."""
     order, u32, time, _ = _begin(data)
     try:
         msg = JointStateView()
-        msg.header, pos = _header(data, time, u32)
-        msg.name, pos = _strings(data, pos, u32)
-        msg.position, pos = _doubles(data, pos, order, u32)
-        msg.velocity, pos = _doubles(data, pos, order, u32)
-        msg.effort, pos = _doubles(data, pos, order, u32)
+        msg.header, pos = _header(data, time, u32, fields)
+        msg.name, pos = _strings(data, pos, u32, fields)
+        msg.position, pos = _doubles(data, pos, order, u32, fields)
+        msg.velocity, pos = _doubles(data, pos, order, u32, fields)
+        msg.effort, pos = _doubles(data, pos, order, u32, fields)
     except struct.error as exc:
         raise CdrError(f'payload of {len(data)} bytes cut short ({exc})') from None
     return msg
 
 
-def read_joint_trajectory(data: bytes) -> JointTrajectoryView:
+def read_joint_trajectory(data: bytes, fields: Fields | None = None) -> JointTrajectoryView:
     """Return a trajectory_msgs/JointTrajectory read from its CDR bytes (raise CdrError)."""
     order, u32, time, _ = _begin(data)
     try:
         msg = JointTrajectoryView()
-        msg.header, pos = _header(data, time, u32)
-        msg.joint_names, pos = _strings(data, pos, u32)
-        pos = (pos + 3) & ~3
+        msg.header, pos = _header(data, time, u32, fields)
+        msg.joint_names, pos = _strings(data, pos, u32, fields)
+        pos = _align(pos, 4, fields)
         (n,) = u32.unpack_from(data, pos)
         pos += 4
         points = []
         for _ in range(n):
             point = TrajectoryPointView()
-            point.positions, pos = _doubles(data, pos, order, u32)
-            point.velocities, pos = _doubles(data, pos, order, u32)
-            point.accelerations, pos = _doubles(data, pos, order, u32)
-            point.effort, pos = _doubles(data, pos, order, u32)
-            pos = (pos + 3) & ~3
+            point.positions, pos = _doubles(data, pos, order, u32, fields)
+            point.velocities, pos = _doubles(data, pos, order, u32, fields)
+            point.accelerations, pos = _doubles(data, pos, order, u32, fields)
+            point.effort, pos = _doubles(data, pos, order, u32, fields)
+            pos = _align(pos, 4, fields)
             point.time_from_start = Stamp(*time.unpack_from(data, pos))
+            if fields is not None:
+                fields.append((pos, 'iI', 2))
             pos += 8
             points.append(point)
         msg.points = points
@@ -213,7 +236,8 @@ def read_joint_trajectory(data: bytes) -> JointTrajectoryView:
     return msg
 
 
-def read_float64_multi_array(data: bytes) -> Float64MultiArrayView:
+def read_float64_multi_array(data: bytes,
+                             fields: Fields | None = None) -> Float64MultiArrayView:
     """Return a std_msgs/Float64MultiArray read from its CDR bytes (raise CdrError)."""
     order, u32, _, pair = _begin(data)
     try:
@@ -222,8 +246,8 @@ def read_float64_multi_array(data: bytes) -> Float64MultiArrayView:
         dims = []
         for _ in range(n):
             dim = DimensionView()
-            dim.label, pos = _string(data, (pos + 3) & ~3, u32)
-            pos = (pos + 3) & ~3
+            dim.label, pos = _string(data, _align(pos, 4, fields), u32)
+            pos = _align(pos, 4, fields)
             dim.size, dim.stride = pair.unpack_from(data, pos)
             dims.append(dim)
             pos += 8
@@ -232,7 +256,7 @@ def read_float64_multi_array(data: bytes) -> Float64MultiArrayView:
         (layout.data_offset,) = u32.unpack_from(data, pos)
         msg = Float64MultiArrayView()
         msg.layout = layout
-        msg.data, _ = _doubles(data, pos + 4, order, u32)
+        msg.data, _ = _doubles(data, pos + 4, order, u32, fields)
     except struct.error as exc:
         raise CdrError(f'payload of {len(data)} bytes cut short ({exc})') from None
     return msg

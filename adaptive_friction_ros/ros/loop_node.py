@@ -25,7 +25,7 @@ from adaptive_friction_ros.core.paramspec import ParameterError
 from adaptive_friction_ros.core.topics import CLOCK
 from adaptive_friction_ros.ros.cycles import FixedRate
 from adaptive_friction_ros.ros.diagnostics import LoopDiagnostics, OK, WARN
-from adaptive_friction_ros.ros.messages import InputRejected, read_serialized
+from adaptive_friction_ros.ros.messages import InputRejected, SerializedReader
 from adaptive_friction_ros.ros.parameters import NodeParameters
 from adaptive_friction_ros.ros.time_source import use_raw_time_source
 from adaptive_friction_ros.ros.writers import ArrayWriter, Writer
@@ -142,13 +142,15 @@ class LoopNode(Node):
         Subscribe ``topic`` raw and hand ``callback`` the message read from its bytes.
 
         A deserialised rclpy message costs about 40 us a delivery (its Python objects are
-        built field by field); :func:`~.messages.read_serialized` reads the loop's input
-        types in about 5 us, as views with the message's attribute names, so the input
-        checks are the same.  A payload that does not deserialise is rejected (counted and
-        logged as ``malformed``).
+        built field by field); a :class:`~.messages.SerializedReader` reads the loop's input
+        types in 2-8 us (2 while the stream keeps its layout), as views with the message's
+        attribute names, so the input checks are the same.  A payload that does not
+        deserialise is rejected (counted and logged as ``malformed``).
         """
+        read = SerializedReader(msg_type)
+
         def on_bytes(data: bytes) -> None:
-            msg = self.parse(topic, read_serialized, data, msg_type)
+            msg = self.parse(topic, read, data)
             if msg is not None:
                 callback(msg)
         return self.create_subscription(msg_type, topic, on_bytes, qos, raw=True)

@@ -16,6 +16,7 @@ import math
 from typing import Any, Sequence
 
 from adaptive_friction_ros.core import cdr
+from adaptive_friction_ros.core.cdr_layout import BUILDERS, LayoutReader
 from adaptive_friction_ros.core.timebase import NS_PER_S
 from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message
@@ -25,7 +26,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 __all__ = ['InputRejected', 'REASONS', 'JointOrder', 'read_array', 'stamp_to_ns',
-           'ns_to_stamp', 'finite', 'read_serialized', 'CDR_READERS']
+           'ns_to_stamp', 'finite', 'read_serialized', 'CDR_READERS', 'SerializedReader']
 
 #: Why an input is rejected (the keys of the per-reason counts on /diagnostics).
 REASONS = {
@@ -54,16 +55,17 @@ class InputRejected(ValueError):
         self.detail = detail
 
 
-def read_serialized(data: bytes, msg_type: Any) -> Any:
+def read_serialized(data: bytes, msg_type: Any, read: Any = None) -> Any:
     """
     Return the message of ``msg_type`` serialized in ``data`` (raise InputRejected).
 
     The types of :data:`CDR_READERS` come back as the light views of
     :mod:`adaptive_friction_ros.core.cdr` (the message's attribute names, tuples for
     arrays), anything else (another type, an encapsulation that reader does not take) from
-    rclpy's deserialiser; bytes neither reads are ``malformed``.
+    rclpy's deserialiser; bytes neither reads are ``malformed``.  ``read``: the CDR reader
+    to use instead of the type's (a :class:`SerializedReader`'s).
     """
-    read = CDR_READERS.get(msg_type)
+    read = read or CDR_READERS.get(msg_type)
     problem = ''
     if read is not None:
         try:
@@ -74,6 +76,26 @@ def read_serialized(data: bytes, msg_type: Any) -> Any:
         return deserialize_message(data, msg_type)
     except Exception as exc:  # noqa: B902 - whatever the C deserialiser raises
         raise InputRejected('malformed', problem or ' '.join(str(exc).split())[:200]) from None
+
+
+class SerializedReader:
+    """
+    :func:`read_serialized` for one subscription of ``msg_type``, its layout kept.
+
+    The loop's streams keep one layout from message to message, so the types that
+    :class:`~adaptive_friction_ros.core.cdr_layout.LayoutReader` serves are read through it
+    (the same views, one ``struct`` call while the layout holds); the others as
+    :func:`read_serialized` reads them.
+    """
+
+    def __init__(self, msg_type: Any) -> None:
+        self.msg_type = msg_type
+        read = CDR_READERS.get(msg_type)
+        self.layout = LayoutReader(read) if read in BUILDERS else None
+
+    def __call__(self, data: bytes) -> Any:
+        """Return the message in ``data`` (raise InputRejected)."""
+        return read_serialized(data, self.msg_type, self.layout)
 
 
 def stamp_to_ns(stamp: Time) -> int:

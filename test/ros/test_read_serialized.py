@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 
 from adaptive_friction_ros.ros.messages import (CDR_READERS, InputRejected, JointOrder,
-                                                read_array, read_serialized, REASONS)
+                                                read_array, read_serialized, REASONS,
+                                                SerializedReader)
 from hypothesis import given, settings, strategies as st
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
@@ -79,6 +80,33 @@ def test_float64_multi_array_reads_as_rclpy(values, dims):
     slow = deserialize_message(data, Float64MultiArray)
     for n in (1, 2, 3):
         assert outcome(read_array, fast, n) == outcome(read_array, slow, n)
+
+
+@settings(max_examples=60, deadline=None)
+@given(names=joint_names, frame=st.text(max_size=6),
+       rows=st.lists(st.tuples(st.integers(0, 2**31 - 1), float_lists, float_lists,
+                               float_lists), min_size=1, max_size=5))
+def test_a_subscriptions_reader_checks_a_stream_as_rclpy_does(names, frame, rows):
+    """A SerializedReader (its layout kept) gives each input check rclpy's outcome."""
+    n = len(names)
+    reads = {JointState: SerializedReader(JointState),
+             JointTrajectory: SerializedReader(JointTrajectory),
+             Float64MultiArray: SerializedReader(Float64MultiArray)}
+    order = JointOrder(['joint2', 'joint1'])
+    for sec, pos, vel, eff in rows:
+        pos = (pos + [0.25] * n)[:n]                # a stream of one layout, mostly
+        state = JointState(name=names, position=pos, velocity=pos, effort=eff)
+        state.header.frame_id, state.header.stamp.sec = frame, sec
+        ref = JointTrajectory(joint_names=names, points=[
+            JointTrajectoryPoint(positions=pos, velocities=vel, accelerations=eff)])
+        khat = Float64MultiArray(data=pos)
+        for msg, check in ((state, lambda m: order.joint_state(m, need_effort=True)),
+                           (ref, order.trajectory_point), (khat, lambda m: read_array(m, 2))):
+            data = serialize_message(msg)
+            fast = reads[type(msg)](data)
+            assert type(fast) is not type(msg)
+            assert outcome(check, fast) == outcome(check, deserialize_message(data, type(msg)))
+    assert reads[Float64MultiArray].layout.hits == len(rows) - 1    # n values every time
 
 
 def test_a_type_without_a_reader_goes_through_rclpy():
