@@ -21,8 +21,9 @@ encapsulation, a payload cut short, a string without its NUL) raises :class:`Cdr
 and the caller falls back to the generic deserialiser.  A count larger than the payload
 needs no check of its own: reading stops at the first element past its end.  Given a
 ``fields`` list, a reader appends the offsets of the values it read (the stamps and float64
-sequences) and of the alignment padding it skipped, from which :class:`~.cdr_layout.LayoutReader` reads the next message laid out
-the same way in one call.  No rclpy.
+sequences) and of the alignment padding it skipped, from which
+:class:`~.cdr_layout.LayoutReader` reads the next message laid out the same way in one
+call.  No rclpy.
 """
 
 from __future__ import annotations

@@ -83,7 +83,7 @@ def test_counts_moved_between_sequences_are_not_read_through_the_layout():
 
 
 def test_padding_bytes_are_skipped_whatever_a_writer_left_there():
-    """rclpy's serializer leaves its buffer's old bytes in the padding (seen: 0x79)."""
+    """The serializer of rclpy leaves its buffer's old bytes in the padding (seen: 0x79)."""
     reader = LayoutReader(cdr.read_joint_state)
     data = bytearray(_js(1, ['ab'], [1.0], [2.0], [3.0]))
     reader(bytes(data))
