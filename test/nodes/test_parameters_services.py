@@ -8,6 +8,7 @@ estimate from a remapped topic), so every output can be predicted exactly with t
 * ``k`` (estimator) and ``g1`` (controller) set through rcl_interfaces/SetParameters are
   accepted and used from the next cycle on; a negative value is refused with a reason and
   the old value stays (GetParameters);
+* the plant refuses a friction law whose Coulomb level would go below zero, with a reason;
 * ``estimator/reset`` (std_srvs/Trigger) and ``controller/enable_compensation``
   (std_srvs/SetBool) act;
 * every node (also ``plant`` and ``reference``, run in their own namespace) publishes
@@ -22,7 +23,8 @@ import math
 from adaptive_friction_ros.core.control import make_controller
 from adaptive_friction_ros.core.estimators import make_estimator
 from adaptive_friction_ros.core.scenarios import load_scenario
-from afr_graph import double_array as _double_array, GraphProbe
+from afr_graph import double_array as _double_array, GraphProbe, \
+    string_value as _string_value
 from afr_testing import executable, node_names
 import pytest
 
@@ -186,6 +188,21 @@ def test_controller_g1_and_enable_compensation(graph):
     graph.wait(command_is(after), what=f'compensation still off: {graph.commands[-3:]}')
     log = graph.guard.output(graph.procs['controller'])
     assert log.count('parameters changed: g1=[300.0]') == 1, log
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_the_plant_refuses_a_friction_law_that_would_go_below_zero(graph):
+    """At kc 500 N, kc(t) = 500 + a sin(w t) takes a up to 500 N, not 600 (friction_params)."""
+    plant = 'diag/plant'
+    assert graph.set_param(plant, _string_value('friction_law', 'time_periodic')).successful
+    assert graph.set_param(plant, _double_array('kc_time_amplitudes', [5.0, 500.0])).successful
+    refused = graph.set_param(plant, _double_array('kc_time_amplitudes', [5.0, 600.0]))
+    assert not refused.successful, 'a negative Coulomb level was accepted'
+    assert 'kc_time_amplitudes' in refused.reason and 'below 0' in refused.reason, \
+        refused.reason
+    assert graph.get_array(plant, 'kc_time_amplitudes') == [5.0, 500.0]
+    assert graph.procs['plant'].poll() is None
 
 
 @pytest.mark.ros
