@@ -134,8 +134,13 @@ def _kill_until_zero(run, name: str, values, times, stamps=None, warner=None) ->
 
     ``values()``/``times()`` are the effort stream the probe watches and its arrival times;
     the effort must end exactly zero and stay so (150 messages).  With ``stamps()`` (the
-    messages' header stamps, ns of the system clock) the time is the zero's own stamp: what
-    the plant did, not when a busy Python probe got round to reading it.  Commands carry no
+    messages' header stamps, ns of the system clock) the time is that of the plant: a
+    state's effort is the effort applied over the step that ends at its stamp, so the zero
+    began at the stamp of the last non-zero state, not when a busy Python probe got round to
+    reading it, nor when the plant's publisher got its first zero out.  (Fast DDS has held a
+    publisher for whole seconds after a reader's SIGKILL, bench/bench_peer_kill.py; the
+    plant then steps over the held-up time with the command it picks after it: zero, once
+    the last command is older than command_timeout.)  Commands carry no
     stamp: with ``warner`` (the node that must zero them) the time is that of its "no fresh
     ... zero effort" warning in its log (the line's ROS time stamp), for the same reason.
     """
@@ -153,7 +158,7 @@ def _kill_until_zero(run, name: str, values, times, stamps=None, warner=None) ->
              f'no lasting zero effort without the {name}')
     first_zero = n + _zero_from(values()[n:])
     if stamps is not None:
-        tripped = (stamps()[first_zero] - killed_wall_ns) * 1e-9
+        tripped = (stamps()[first_zero - 1] - killed_wall_ns) * 1e-9
     elif warner is not None:
         warned = _warned_ns(run.guard.output(run.procs[warner]), warner, killed_wall_ns)
         assert warned is not None, run.guard.output(run.procs[warner])[-2000:]
