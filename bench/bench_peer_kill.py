@@ -52,10 +52,19 @@ def subscriber() -> None:
     node = rclpy.create_node('peer_kill_subscriber')
     command = Float64MultiArray(data=[0.0])
     pub = node.create_publisher(Float64MultiArray, 'effort_commands', publisher_qos())
-    node.create_subscription(JointState, 'joint_states', lambda _: pub.publish(command),
-                             latest_qos())
+    seen = [0]
+
+    def answer(_) -> None:
+        seen[0] += 1
+        pub.publish(command)
+
+    node.create_subscription(JointState, 'joint_states', answer, latest_qos())
     node.create_subscription(Float64MultiArray, 'plant/friction_truth', lambda _: None,
                              stream_qos())
+    # what the publisher reads back when this one never answers: did the states come?
+    node.create_timer(0.5, lambda: print(json.dumps({
+        'states_seen': seen[0], 'command_readers': pub.get_subscription_count(),
+        'state_writers': node.count_publishers('joint_states')}), flush=True))
     rclpy.spin(node)
 
 
@@ -90,7 +99,8 @@ def publisher(rounds: int, after: float, answer_timeout: float) -> dict:
         while time.monotonic() < end and not until():
             rclpy.spin_once(node, timeout_sec=0.01)
 
-    longest, unanswered = [], 0
+    longest: list[float] = []
+    unanswered: list[dict] = []
     for k in range(rounds):
         log = tempfile.TemporaryFile()
         peer = subprocess.Popen([sys.executable, __file__, '--role', 'subscriber'],
@@ -100,19 +110,22 @@ def publisher(rounds: int, after: float, answer_timeout: float) -> dict:
             spin_for(answer_timeout, lambda: len(answers) >= 500)
         finally:
             exited = peer.poll()
+            seen_here = {'state_readers': states.get_subscription_count(),
+                         'command_writers': node.count_publishers('effort_commands')}
             peer.send_signal(signal.SIGKILL)
             peer.wait()
-        if exited is not None:
-            log.seek(0)
-            raise RuntimeError(f'the subscriber exited by itself ({exited}): '
-                               f'{log.read()[-2000:].decode(errors="replace")}')
+        log.seek(0)
+        lines = log.read().decode(errors='replace').splitlines()
         log.close()
+        if exited is not None:
+            raise RuntimeError(f'the subscriber exited by itself ({exited}): {lines[-20:]}')
         if len(answers) < 500:
-            # a live new reader that never heard the writer: the peer before it was killed
-            unanswered += 1
+            # a live new reader that never answered: the peer before it was killed
+            there = json.loads(lines[-1]) if lines and lines[-1].startswith('{') else {}
+            unanswered.append({'round': k + 1, 'commands': len(answers), **seen_here,
+                               **there})
             print(f'[peer_kill] round {k + 1}/{rounds}: the new subscriber, alive, never '
-                  f'answered ({len(answers)} commands in {answer_timeout:g} s)',
-                  file=sys.stderr, flush=True)
+                  f'answered: {unanswered[-1]}', file=sys.stderr, flush=True)
         held.clear()
         spin_for(after)
         longest.append(round(max(held), 4))
@@ -122,7 +135,8 @@ def publisher(rounds: int, after: float, answer_timeout: float) -> dict:
     rclpy.shutdown()
     return {'rounds': rounds, 'longest_publish_s': longest,
             'rounds_held_over_0.1s': sum(t > HELD_S for t in longest),
-            'max_s': max(longest), 'subscribers_never_answered': unanswered}
+            'max_s': max(longest), 'subscribers_never_answered': len(unanswered),
+            'never_answered': unanswered}
 
 
 def main(argv=None) -> int:
