@@ -33,12 +33,11 @@ import time
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / 'test'))
 
-from afr_testing import DomainAllocator, ros_env  # noqa: E402
-from bench_realtime import busy_processes  # noqa: E402
+from bench_realtime import bench_ros_env, busy_processes  # noqa: E402
 
 HELD_S = 0.1   # a publish longer than this is a hold-up, not scheduling noise
+ANSWERS = 500  # commands a new subscriber sends before it is killed: matched, flowing
 
 
 def subscriber() -> None:
@@ -106,8 +105,8 @@ def publisher(rounds: int, after: float, answer_timeout: float) -> dict:
         peer = subprocess.Popen([sys.executable, __file__, '--role', 'subscriber'],
                                 stdout=log, stderr=subprocess.STDOUT)
         answers.clear()
-        try:   # matched and answering: 500 commands
-            spin_for(answer_timeout, lambda: len(answers) >= 500)
+        try:
+            spin_for(answer_timeout, lambda: len(answers) >= ANSWERS)
         finally:
             exited = peer.poll()
             seen_here = {'state_readers': states.get_subscription_count(),
@@ -119,7 +118,7 @@ def publisher(rounds: int, after: float, answer_timeout: float) -> dict:
         log.close()
         if exited is not None:
             raise RuntimeError(f'the subscriber exited by itself ({exited}): {lines[-20:]}')
-        if len(answers) < 500:
+        if len(answers) < ANSWERS:
             # a live new reader that never answered: the peer before it was killed
             there = json.loads(lines[-1]) if lines and lines[-1].startswith('{') else {}
             unanswered.append({'round': k + 1, 'commands': len(answers), **seen_here,
@@ -145,7 +144,7 @@ def main(argv=None) -> int:
     parser.add_argument('--after', type=float, default=3.5,
                         help='s of publishing timed after each kill (3.5)')
     parser.add_argument('--answer-timeout', type=float, default=20.0,
-                        help='s a new subscriber has to answer 500 states (20)')
+                        help=f's a new subscriber has to answer {ANSWERS} states (20)')
     parser.add_argument('--transports', default='DEFAULT,UDPv4',
                         help='FASTDDS_BUILTIN_TRANSPORTS values, comma-separated')
     parser.add_argument('--load', type=int, default=0, metavar='N',
@@ -159,27 +158,23 @@ def main(argv=None) -> int:
     if args.role == 'publisher':
         print(json.dumps(publisher(args.rounds, args.after, args.answer_timeout)))
         return 0
-    allocator = DomainAllocator(base=int(os.environ.get('AFR_BENCH_DOMAIN_BASE', '60')))
     result = {'load_average_1min': os.getloadavg()[0], 'load': args.load}
     with busy_processes(args.load):
         for transports in args.transports.split(','):
-            result[transports] = _entry(allocator, transports, args)
+            result[transports] = _entry(transports, args)
     print(json.dumps(result))
     return 0
 
 
-def _entry(allocator: DomainAllocator, transports: str, args: argparse.Namespace) -> dict:
+def _entry(transports: str, args: argparse.Namespace) -> dict:
     """Run the publisher process of one transports entry on a free domain id."""
-    domain = allocator.acquire()
-    try:
-        env = ros_env(domain, extra={'FASTDDS_BUILTIN_TRANSPORTS': transports})
+    with bench_ros_env() as env:
         out = subprocess.run([sys.executable, __file__, '--role', 'publisher',
                               '--rounds', str(args.rounds), '--after', str(args.after),
                               '--answer-timeout', str(args.answer_timeout)],
-                             env=env, stdout=subprocess.PIPE, text=True, check=True)
-        return json.loads(out.stdout.strip().splitlines()[-1])
-    finally:
-        allocator.release(domain)
+                             env={**env, 'FASTDDS_BUILTIN_TRANSPORTS': transports},
+                             stdout=subprocess.PIPE, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 if __name__ == '__main__':
