@@ -241,3 +241,8 @@ class LoopNode(Node):
         self.get_logger().info('rejected on exit: ' + (', '.join(
             f'{topic} {reason} {count}' for (topic, reason), count in sorted(rejected.items()))
             or 'none'))
+
+    def destroy_node(self) -> None:
+        """Leave the process's /clock feed first (its subscription may live on this node)."""
+        self._time_source.detach_node()
+        super().destroy_node()

@@ -10,9 +10,19 @@ QoS) with the subscription taking the bytes, read by :func:`~..core.cdr.read_clo
 A ``/clock`` payload that does not read is logged (rate-limited by the node) and skipped:
 the clock keeps its last time, as it would with a message lost on the best-effort topic.
 :func:`use_raw_time_source` swaps it in for the one ``Node.__init__`` attached.
+
+The sources of one process that resolve ``/clock`` to the same topic share one
+subscription, a :class:`ClockFeed`: in the composed container every lockstep tick was
+otherwise delivered, taken and read once per node on sim time (three of them), each time
+through the executor.  Measured on ``launcher --scenario fig3e --mode lockstep --compose``
+(3 A/B pairs, bench/README.md, session 13): 2309-2785 steps/s with a reader per node,
+2781-2950 with one.  A node alone in its process has a feed of its own, as before.
 """
 
 from __future__ import annotations
+
+from typing import Callable
+import weakref
 
 from adaptive_friction_ros.core.cdr import CdrError, read_clock
 from adaptive_friction_ros.ros.messages import stamp_to_ns
@@ -22,38 +32,125 @@ from rclpy.time import Time
 from rclpy.time_source import CLOCK_TOPIC, TimeSource
 from rosgraph_msgs.msg import Clock
 
-__all__ = ['RawTimeSource', 'use_raw_time_source']
+__all__ = ['ClockFeed', 'RawTimeSource', 'use_raw_time_source']
+
+#: The feeds of each rclpy context, by resolved clock topic.
+_FEEDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-class RawTimeSource(TimeSource):
-    """A TimeSource whose ``/clock`` subscription reads the message's bytes."""
+class ClockFeed:
+    """
+    One raw ``/clock`` subscription that sets the clocks of several :class:`RawTimeSource`.
 
-    def __init__(self, *, node=None, on_error=None) -> None:
-        #: ``on_error(exc)`` is told of a payload that is not a Clock (default: ignored)
-        self.on_error = on_error
-        super().__init__(node=node)
+    The subscription (rclpy's topic and QoS: BEST_EFFORT, depth 1) lives on the node of
+    one member, the host.  A member joins when its ``use_sim_time`` turns true and leaves
+    when it turns false or its node is detached; if the host leaves, the subscription moves
+    to the next member's node, and with the last member it is gone.  Each tick is read once
+    and set on every member's clocks; a payload that does not read is reported to every
+    member (each node counts it, as it would with a reader of its own).
+    """
 
-    def _subscribe_to_clock_topic(self) -> None:
-        if self._clock_sub is None:
-            node = self._get_node()
+    def __init__(self, topic: str = CLOCK_TOPIC) -> None:
+        self.topic = topic
+        self.members: list[RawTimeSource] = []
+        self.subscription = None
+        self._host: RawTimeSource | None = None
+
+    @classmethod
+    def of(cls, node) -> 'ClockFeed':
+        """Return the feed of ``node``'s process (its context) for its resolved /clock."""
+        topic = node.resolve_topic_name(CLOCK_TOPIC)
+        feeds = _FEEDS.setdefault(node.context, {})
+        if topic not in feeds:
+            feeds[topic] = cls(topic)
+        return feeds[topic]
+
+    @property
+    def host(self):
+        """Return the node that holds the subscription, or None."""
+        return self._host._get_node() if self._host is not None else None
+
+    def join(self, source: 'RawTimeSource') -> None:
+        """Set ``source``'s clocks from every tick from now on."""
+        if source in self.members:
+            return
+        self.members.append(source)
+        if self.subscription is None:
+            self._subscribe()
+
+    def leave(self, source: 'RawTimeSource') -> None:
+        """Stop setting ``source``'s clocks (the subscription moves if it was its node's)."""
+        if source not in self.members:
+            return
+        self.members.remove(source)
+        if source is self._host:
+            self._unsubscribe()
+            self._subscribe()
+
+    def _subscribe(self) -> None:
+        for member in self.members:
+            node = member._get_node()
             if node is not None:
-                # rclpy's own topic and QoS (TimeSource._subscribe_to_clock_topic)
-                self._clock_sub = node.create_subscription(
-                    Clock, CLOCK_TOPIC, self.clock_bytes_callback,
+                self.subscription = node.create_subscription(
+                    Clock, CLOCK_TOPIC, self.on_bytes,
                     QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+                self._host = member
+                return
 
-    def clock_bytes_callback(self, data: bytes) -> None:
-        """Set the attached clocks to the time serialized in ``data``."""
+    def _unsubscribe(self) -> None:
+        node = self.host
+        if node is not None and self.subscription is not None:
+            node.destroy_subscription(self.subscription)
+        self.subscription, self._host = None, None
+
+    def on_bytes(self, data: bytes) -> None:
+        """Set every member's clocks to the time serialized in ``data``."""
         try:
             stamp = read_clock(data).clock
         except CdrError as exc:
-            if self.on_error is not None:
-                self.on_error(exc)
+            for member in list(self.members):
+                if member.on_error is not None:
+                    member.on_error(exc)
             return
         now = Time(nanoseconds=stamp_to_ns(stamp), clock_type=ClockType.ROS_TIME)
-        self._last_time_set = now
-        for clock in self._associated_clocks:
-            clock.set_ros_time_override(now)
+        for member in self.members:
+            member._last_time_set = now
+            for clock in member._associated_clocks:
+                clock.set_ros_time_override(now)
+
+
+class RawTimeSource(TimeSource):
+    """A TimeSource whose ``/clock`` subscription reads the message's bytes (through a feed)."""
+
+    def __init__(self, *, node=None, on_error: Callable[[CdrError], None] | None = None,
+                 feed: ClockFeed | None = None) -> None:
+        #: ``on_error(exc)`` is told of a payload that is not a Clock (default: ignored)
+        self.on_error = on_error
+        #: the subscription this source takes its ticks from (default: one of its own)
+        self.feed = feed if feed is not None else ClockFeed()
+        super().__init__(node=node)
+
+    @property
+    def ros_time_is_active(self) -> bool:  # noqa: D102 - TimeSource's
+        return self._ros_time_is_active
+
+    @ros_time_is_active.setter
+    def ros_time_is_active(self, enabled: bool) -> None:
+        TimeSource.ros_time_is_active.fset(self, enabled)   # joins the feed when enabled
+        if not enabled:
+            self.feed.leave(self)
+
+    def _subscribe_to_clock_topic(self) -> None:
+        if self._get_node() is not None:
+            self.feed.join(self)
+
+    def detach_node(self) -> None:  # noqa: D102 - TimeSource's
+        self.feed.leave(self)
+        super().detach_node()
+
+    def clock_bytes_callback(self, data: bytes) -> None:
+        """Set the clocks of this source's feed to the time serialized in ``data``."""
+        self.feed.on_bytes(data)
 
 
 def use_raw_time_source(node, *, on_error=None) -> RawTimeSource:
@@ -61,12 +158,14 @@ def use_raw_time_source(node, *, on_error=None) -> RawTimeSource:
     Replace the TimeSource ``Node.__init__`` attached to ``node`` by a RawTimeSource.
 
     The old one is detached (its ``/clock`` subscription destroyed) and its parameter
-    callback removed, so only the new one answers a ``use_sim_time`` change.
+    callback removed, so only the new one answers a ``use_sim_time`` change.  The new one
+    takes its ticks from the process's :class:`ClockFeed` for the node's resolved
+    ``/clock``.
     """
     old = node._time_source
     node.remove_on_set_parameters_callback(old._on_parameter_event)
     old.detach_node()
-    new = RawTimeSource(node=node, on_error=on_error)
+    new = RawTimeSource(node=node, on_error=on_error, feed=ClockFeed.of(node))
     new.attach_clock(node.get_clock())
     node._time_source = new
     return new

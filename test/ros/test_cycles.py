@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from adaptive_friction_ros.ros.cycles import FixedRate
+import numpy as np
 
 PERIOD = 1_000_000
 
@@ -30,12 +31,28 @@ def test_a_late_cycle_keeps_the_schedule_so_no_period_is_lost():
     assert cycle.resyncs == 0
 
 
-def test_a_long_stall_restarts_the_schedule_from_now():
+def test_a_long_stall_skips_the_missed_periods_on_the_same_grid():
     cycle, calls = _cycle(resync_periods=5)
-    now = 100 * PERIOD
+    now = 100 * PERIOD + PERIOD // 3          # 90 periods late: one cycle, then the grid
     assert cycle.run_due(now)
-    assert cycle.next_ns == now + PERIOD and cycle.resyncs == 1
-    assert not cycle.run_due(now + PERIOD - 1)
+    assert cycle.next_ns == 101 * PERIOD and cycle.resyncs == 1
+    assert not cycle.run_due(101 * PERIOD - 1)
+    assert cycle.run_due(101 * PERIOD) and len(calls) == 2
+
+
+def test_after_a_stall_each_wake_of_its_timer_still_runs_one_cycle():
+    # The wake-up timer fires on its own grid (created just after the first deadline) with
+    # a latency.  A schedule restarted from the late wake would put the deadlines that
+    # latency after the timer's grid: every wake that came sooner would run nothing and
+    # the next one two (a 2-period gap in the states, then two states at once).
+    rng = np.random.default_rng(3)
+    cycle, calls = _cycle(resync_periods=20)
+    grid = cycle.next_ns + 5_000                  # the timer's firings: deadline + 5 us
+    runs = [cycle.run_pending(grid + 100 * PERIOD + 250_000)]    # stalled, 250 us late
+    for k in range(101, 1101):
+        runs.append(cycle.run_pending(grid + k * PERIOD + int(rng.uniform(0, 300_000))))
+    assert runs == [1] * len(runs)
+    assert cycle.resyncs == 1 and len(calls) == 1001
 
 
 def test_cancel_stops_the_cycle():

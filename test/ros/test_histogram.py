@@ -80,8 +80,8 @@ def test_several_percentiles_in_one_pass():
 
 
 def test_a_sample_that_leaves_the_window_leaves_its_bin():
-    # the old and the new samples share one block of bins: only the bin counts tell them
-    # apart there, so a count not taken back on eviction shows in the percentiles
+    # old and new samples close together: a sample that still counted after the window
+    # moved past it shows in every percentile below 100
     hist = WindowedHistogram(window=50, bin_width=1.0, limit=1000.0)
     for _ in range(50):
         hist.add(40.5)                            # bin 40 (block 0)

@@ -106,3 +106,162 @@ def test_use_sim_time_false_through_the_parameter_service(graph):
     assert clock_subscriptions(node) == []
     now = node.get_clock().now().nanoseconds
     assert abs(now - time.time_ns()) < 1_000_000_000    # system time again
+
+
+@pytest.fixture
+def composed(domain_id):
+    """Return (estimator, controller: one process on sim time, a helper node, an executor)."""
+    rclpy = pytest.importorskip('rclpy')
+    from adaptive_friction_ros.nodes.controller import ControllerNode
+    from adaptive_friction_ros.nodes.estimator import EstimatorNode
+    from rclpy.executors import SingleThreadedExecutor
+    rclpy.init(args=['container', '--ros-args', '-p', 'mode:=lockstep', '-p',
+                     'use_sim_time:=true'], domain_id=domain_id)
+    nodes = [EstimatorNode(), ControllerNode()]
+    helper = rclpy.create_node('clock_source')
+    executor = SingleThreadedExecutor()
+    for node in (*nodes, helper):
+        executor.add_node(node)
+    yield nodes, helper, executor
+    executor.shutdown()
+    for node in (helper, *nodes):
+        try:
+            node.destroy_node()
+        except Exception:  # noqa: B902 - a test destroyed it already
+            pass
+    rclpy.try_shutdown()
+
+
+def set_use_sim_time(helper, executor, node, value: bool) -> None:
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    client = helper.create_client(SetParameters, f'{node.get_fully_qualified_name()}'
+                                  '/set_parameters')
+    assert client.wait_for_service(timeout_sec=TIMEOUT_S)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(
+        name='use_sim_time', value=ParameterValue(type=ParameterType.PARAMETER_BOOL,
+                                                  bool_value=value))]))
+    executor.spin_until_future_complete(future, timeout_sec=TIMEOUT_S)
+    assert future.result().results[0].successful
+    helper.destroy_client(client)
+
+
+def graph_readers(helper) -> list[str]:
+    """Return the nodes reading /clock on the graph, but the helper."""
+    return sorted(e.node_name for e in helper.get_subscriptions_info_by_topic('/clock')
+                  if e.node_name != helper.get_name())
+
+
+def tick(pub, executor, nodes, ns: int) -> None:
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    pub.publish(Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
+    spin_until(executor, lambda: all(n.get_clock().now().nanoseconds == ns for n in nodes),
+               f'not every clock reached {ns} ns: '
+               f'{[n.get_clock().now().nanoseconds for n in nodes]}')
+
+
+@pytest.mark.ros
+def test_nodes_of_one_process_share_one_clock_subscription(composed):
+    estimator, controller = nodes = composed[0]
+    helper, executor = composed[1:]
+    readers = clock_subscriptions(estimator) + clock_subscriptions(controller)
+    assert len(readers) == 1 and readers[0].raw
+    assert estimator._time_source.feed is controller._time_source.feed
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: pub.get_subscription_count() >= 1, 'no /clock reader')
+    # one reader on the graph for both (the helper, also on sim time, has rclpy's own)
+    host = estimator._time_source.feed.host
+    assert host in nodes
+    spin_until(executor, lambda: graph_readers(helper) == [host.get_name()],
+               f'not one reader for both: {graph_readers(helper)}')
+    for ns in (5_000_000_007, 6_999_999_999):
+        tick(pub, executor, nodes, ns)
+
+
+@pytest.mark.ros
+def test_the_shared_clock_subscription_moves_when_its_node_leaves_sim_time(composed):
+    estimator, controller = composed[0]
+    helper, executor = composed[1:]
+    feed = estimator._time_source.feed
+    host = feed.host
+    other = controller if host is estimator else estimator
+    assert clock_subscriptions(host) and not clock_subscriptions(other)
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: pub.get_subscription_count() >= 1, 'no /clock reader')
+    tick(pub, executor, [host, other], 3_000_000_000)
+    set_use_sim_time(helper, executor, host, False)
+    assert feed.host is other
+    assert not clock_subscriptions(host) and len(clock_subscriptions(other)) == 1
+    assert abs(host.get_clock().now().nanoseconds - time.time_ns()) < 1_000_000_000
+    spin_until(executor, lambda: graph_readers(helper) == [other.get_name()],
+               'the reader did not move')
+    tick(pub, executor, [other], 4_000_000_000)
+    assert abs(host.get_clock().now().nanoseconds - time.time_ns()) < 1_000_000_000
+    set_use_sim_time(helper, executor, host, True)               # joins again
+    assert feed.members == [other._time_source, host._time_source]
+    tick(pub, executor, [host, other], 5_000_000_000)
+
+
+@pytest.mark.ros
+def test_the_shared_clock_survives_its_host_node_destroyed(composed):
+    estimator, controller = composed[0]
+    helper, executor = composed[1:]
+    feed = estimator._time_source.feed
+    host = feed.host
+    other = controller if host is estimator else estimator
+    pub = clock_publisher(helper)
+    executor.remove_node(host)
+    host.destroy_node()
+    assert feed.host is other and len(clock_subscriptions(other)) == 1
+    spin_until(executor, lambda: graph_readers(helper) == [other.get_name()],
+               'no /clock reader')
+    tick(pub, executor, [other], 7_000_000_000)
+
+
+@pytest.mark.ros
+def test_a_bad_clock_payload_is_counted_by_every_node_of_the_feed(composed):
+    nodes = composed[0]
+    helper, executor = composed[1:]
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: pub.get_subscription_count() >= 1, 'no /clock reader')
+    tick(pub, executor, nodes, 3_000_000_000)
+    pub.publish(b'\x00\x01\x00\x00\x09\x00')
+    spin_until(executor, lambda: all(n.diagnostics.rejected.get(('/clock', 'malformed')) == 1
+                                     for n in nodes),
+               f'not counted by both: {[n.diagnostics.rejected for n in nodes]}')
+    tick(pub, executor, nodes, 4_000_000_000)
+
+
+@pytest.mark.ros
+def test_a_node_remapping_clock_elsewhere_has_a_feed_of_its_own(domain_id):
+    rclpy = pytest.importorskip('rclpy')
+    from adaptive_friction_ros.nodes.controller import ControllerNode
+    from adaptive_friction_ros.nodes.estimator import EstimatorNode
+    from rclpy.executors import SingleThreadedExecutor
+    rclpy.init(args=['container', '--ros-args', '-p', 'mode:=lockstep', '-p',
+                     'use_sim_time:=true', '-r', 'controller:/clock:=/other_clock'],
+               domain_id=domain_id)
+    try:
+        estimator, controller = EstimatorNode(), ControllerNode()
+        helper = rclpy.create_node('clock_source')
+        assert estimator._time_source.feed is not controller._time_source.feed
+        assert controller._time_source.feed.topic == '/other_clock'
+        assert [s.topic_name for s in clock_subscriptions(estimator)] == ['/clock']
+        executor = SingleThreadedExecutor()
+        for node in (estimator, controller, helper):
+            executor.add_node(node)
+        from adaptive_friction_ros.ros.qos import clock_qos
+        from rosgraph_msgs.msg import Clock
+        other = helper.create_publisher(Clock, '/other_clock', clock_qos())
+        main = clock_publisher(helper)
+        spin_until(executor, lambda: other.get_subscription_count() == 1
+                   and graph_readers(helper) == ['estimator'], 'a /clock reader is missing')
+        tick(main, executor, [estimator], 2_000_000_000)
+        tick(other, executor, [controller], 9_000_000_000)
+        assert estimator.get_clock().now().nanoseconds == 2_000_000_000
+        executor.shutdown()
+        for node in (helper, controller, estimator):
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
