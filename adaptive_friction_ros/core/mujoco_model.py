@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from adaptive_friction_ros.core.paramspec import ParameterError
+from adaptive_friction_ros.core.scenario_files import scenario_dirs
 
 __all__ = ['JointMap', 'MujocoModelError', 'config_dirs', 'import_mujoco', 'load_model',
            'resolve_model_file']
@@ -43,8 +44,6 @@ def import_mujoco() -> Any:
 
 def config_dirs() -> list[Path]:
     """Return the package's ``config/`` directories, most specific first."""
-    from adaptive_friction_ros.core.scenarios import scenario_dirs
-
     dirs = []
     for d in scenario_dirs():
         if d.parent not in dirs:
