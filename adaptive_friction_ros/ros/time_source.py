@@ -90,7 +90,7 @@ class ClockFeed:
     def _subscribe(self) -> None:
         for member in self.members:
             node = member._get_node()
-            if node is not None:
+            if node is not None and node.context.ok():   # not while shutting down
                 self.subscription = node.create_subscription(
                     Clock, CLOCK_TOPIC, self.on_bytes,
                     QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)

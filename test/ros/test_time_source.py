@@ -220,6 +220,18 @@ def test_the_shared_clock_survives_its_host_node_destroyed(composed):
 
 
 @pytest.mark.ros
+def test_nodes_on_a_feed_are_destroyed_cleanly_after_shutdown(composed):
+    import rclpy
+    nodes, helper, executor = composed
+    feed = nodes[0]._time_source.feed
+    executor.shutdown()
+    rclpy.shutdown()                      # then the nodes: the feed must not move its reader
+    for node in nodes:
+        node.destroy_node()
+    assert feed.members == [] and feed.subscription is None
+
+
+@pytest.mark.ros
 def test_a_bad_clock_payload_is_counted_by_every_node_of_the_feed(composed):
     nodes = composed[0]
     helper, executor = composed[1:]
