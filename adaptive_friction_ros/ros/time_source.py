@@ -15,8 +15,8 @@ The sources of one process that resolve ``/clock`` to the same topic share one
 subscription, a :class:`ClockFeed`: in the composed container every lockstep tick was
 otherwise delivered, taken and read once per node on sim time (three of them), each time
 through the executor.  Measured on ``launcher --scenario fig3e --mode lockstep --compose``
-(3 A/B pairs, bench/README.md, session 13): 2309-2785 steps/s with a reader per node,
-2781-2950 with one.  A node alone in its process has a feed of its own, as before.
+(3 A/B pairs, bench/README.md, session 13): 2492-2717 steps/s with a reader per node,
+2794-3006 with one.  A node alone in its process has a feed of its own, as before.
 """
 
 from __future__ import annotations
@@ -147,10 +147,6 @@ class RawTimeSource(TimeSource):
     def detach_node(self) -> None:  # noqa: D102 - TimeSource's
         self.feed.leave(self)
         super().detach_node()
-
-    def clock_bytes_callback(self, data: bytes) -> None:
-        """Set the clocks of this source's feed to the time serialized in ``data``."""
-        self.feed.on_bytes(data)
 
 
 def use_raw_time_source(node, *, on_error=None) -> RawTimeSource:
