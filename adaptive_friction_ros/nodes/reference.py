@@ -26,7 +26,6 @@ from adaptive_friction_ros.ros.loop_start import LoopStart
 from adaptive_friction_ros.ros.messages import JointOrder, stamp_to_ns
 from adaptive_friction_ros.ros.qos import clock_qos, publisher_qos, stream_qos
 from adaptive_friction_ros.ros.runner import run_node
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -45,7 +44,10 @@ class ReferenceNode(LoopNode):
         self._serializer = JointTrajectoryWriter(values['joints'])
         self.joints = JointOrder(values['joints'])
         if self.mode == 'lockstep':
-            self.create_reader(Clock, CLOCK, self._on_clock, clock_qos())
+            # every tick, reliably; through the process's clock feed, which then needs no
+            # reader of its own (one /clock delivery a step fewer in the container)
+            source = self._time_source
+            source.feed.serve(self, clock_qos(), self._on_clock, on_error=source.on_error)
             self._state_sub = None
         else:
             self._state_sub = self.create_reader(JointState, JOINT_STATES,
@@ -82,8 +84,7 @@ class ReferenceNode(LoopNode):
             self._state_sub = None
         self._publish(now, seconds(now - self.start.closed_ns))
 
-    def _on_clock(self, msg: Clock) -> None:
-        t_ns = stamp_to_ns(msg.clock)
+    def _on_clock(self, t_ns: int) -> None:
         if not self.newer(CLOCK, t_ns):
             return
         self.diagnostics.tick()

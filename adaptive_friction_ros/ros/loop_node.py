@@ -244,5 +244,6 @@ class LoopNode(Node):
 
     def destroy_node(self) -> None:
         """Leave the process's /clock feed first (its subscription may live on this node)."""
+        self._time_source.feed.release(self)
         self._time_source.detach_node()
         super().destroy_node()

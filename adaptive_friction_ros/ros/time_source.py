@@ -17,6 +17,10 @@ otherwise delivered, taken and read once per node on sim time (three of them), e
 through the executor.  Measured on ``launcher --scenario fig3e --mode lockstep --compose``
 (3 A/B pairs, bench/README.md, session 13): 2492-2717 steps/s with a reader per node,
 2794-3006 with one.  A node alone in its process has a feed of its own, as before.
+A node that must see every tick (the lockstep reference, whose samples the ticks drive)
+reads ``/clock`` reliably through the feed (:meth:`ClockFeed.serve`), and that reader then
+sets the clocks too, so the feed needs no best-effort reader of its own: 3054-3148 ->
+3165-3308 steps/s on the same run (3 pairs).
 """
 
 from __future__ import annotations
@@ -47,7 +51,9 @@ class ClockFeed:
     when it turns false or its node is detached; if the host leaves, the subscription moves
     to the next member's node, and with the last member it is gone.  Each tick is read once
     and set on every member's clocks; a payload that does not read is reported to every
-    member (each node counts it, as it would with a reader of its own).
+    member (each node counts it, as it would with a reader of its own).  While a node
+    serves the feed (:meth:`serve`: its own reader, with its own QoS, whose every tick also
+    goes to that node's callback) the feed has no reader of its own.
     """
 
     def __init__(self, topic: str = CLOCK_TOPIC) -> None:
@@ -55,6 +61,8 @@ class ClockFeed:
         self.members: list[RawTimeSource] = []
         self.subscription = None
         self._host: RawTimeSource | None = None
+        #: readers that nodes hold through the feed: (node ref, subscription, on_error)
+        self._served: list[tuple[weakref.ref, object, Callable | None]] = []
 
     @classmethod
     def of(cls, node) -> 'ClockFeed':
@@ -87,7 +95,42 @@ class ClockFeed:
             self._unsubscribe()
             self._subscribe()
 
+    def serve(self, node, qos: QoSProfile, on_tick: Callable[[int], None], *,
+              on_error: Callable[[CdrError], None] | None = None):
+        """
+        Read ``/clock`` on ``node`` with ``qos``; each tick sets the clocks, then ``on_tick``.
+
+        ``on_tick(ns)`` gets the tick's time (ns) for every message this reader takes, and
+        nothing from any other reader; ``on_error`` is told of a payload that does not read
+        when ``node`` is not a member itself.  The feed's own reader goes; it comes back
+        when the last serving node is released (:meth:`release`).  Returns the
+        subscription.
+        """
+        served = None
+
+        def on_bytes(data: bytes) -> None:
+            ns = self.on_bytes(data, server=served)
+            if ns is not None:
+                on_tick(ns)
+        sub = node.create_subscription(Clock, CLOCK_TOPIC, on_bytes, qos, raw=True)
+        served = (weakref.ref(node), sub, on_error)
+        self._served.append(served)
+        self._unsubscribe()
+        return sub
+
+    def release(self, node) -> None:
+        """Destroy the readers ``node`` serves; the feed reads for itself again if needed."""
+        mine = [entry for entry in self._served if entry[0]() is node]
+        if not mine:
+            return
+        self._served = [entry for entry in self._served if entry[0]() is not node]
+        for _, sub, _ in mine:
+            node.destroy_subscription(sub)
+        self._subscribe()
+
     def _subscribe(self) -> None:
+        if self._served or self.subscription is not None:
+            return                   # a served reader sets the clocks
         for member in self.members:
             node = member._get_node()
             if node is not None and node.context.ok():   # not while shutting down
@@ -103,20 +146,31 @@ class ClockFeed:
             node.destroy_subscription(self.subscription)
         self.subscription, self._host = None, None
 
-    def on_bytes(self, data: bytes) -> None:
-        """Set every member's clocks to the time serialized in ``data``."""
+    def on_bytes(self, data: bytes, *, server: tuple | None = None) -> int | None:
+        """
+        Set every member's clocks to the time serialized in ``data``; return it (ns).
+
+        A payload that does not read is reported to every member, and to the serving node
+        it came through (``server``) if that node is not a member; it returns None.
+        """
         try:
             stamp = read_clock(data).clock
         except CdrError as exc:
+            told = set()
             for member in list(self.members):
                 if member.on_error is not None:
                     member.on_error(exc)
-            return
-        now = Time(nanoseconds=stamp_to_ns(stamp), clock_type=ClockType.ROS_TIME)
+                    told.add(member._get_node())
+            if server is not None and server[2] is not None and server[0]() not in told:
+                server[2](exc)
+            return None
+        ns = stamp_to_ns(stamp)
+        now = Time(nanoseconds=ns, clock_type=ClockType.ROS_TIME)
         for member in self.members:
             member._last_time_set = now
             for clock in member._associated_clocks:
                 clock.set_ros_time_override(now)
+        return ns
 
 
 class RawTimeSource(TimeSource):

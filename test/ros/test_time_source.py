@@ -277,3 +277,90 @@ def test_a_node_remapping_clock_elsewhere_has_a_feed_of_its_own(domain_id):
             node.destroy_node()
     finally:
         rclpy.try_shutdown()
+
+
+@pytest.fixture
+def lockstep_trio(domain_id):
+    """Return (reference, estimator, controller in one process on sim time, helper, executor)."""
+    rclpy = pytest.importorskip('rclpy')
+    from adaptive_friction_ros.nodes.controller import ControllerNode
+    from adaptive_friction_ros.nodes.estimator import EstimatorNode
+    from adaptive_friction_ros.nodes.reference import ReferenceNode
+    from rclpy.executors import SingleThreadedExecutor
+    rclpy.init(args=['container', '--ros-args', '-p', 'mode:=lockstep', '-p',
+                     'use_sim_time:=true'], domain_id=domain_id)
+    nodes = [ReferenceNode(), EstimatorNode(), ControllerNode()]
+    helper = rclpy.create_node('clock_source')
+    executor = SingleThreadedExecutor()
+    for node in (*nodes, helper):
+        executor.add_node(node)
+    yield nodes, helper, executor
+    executor.shutdown()
+    for node in (helper, *nodes):
+        try:
+            node.destroy_node()
+        except Exception:  # noqa: B902 - a test destroyed it already
+            pass
+    rclpy.try_shutdown()
+
+
+def reference_samples(helper, executor):
+    """Return the list the /reference stamps (ns) arrive in."""
+    from adaptive_friction_ros.ros.qos import stream_qos
+    from trajectory_msgs.msg import JointTrajectory
+    stamps: list[int] = []
+    helper.create_subscription(
+        JointTrajectory, '/reference',
+        lambda m: stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec),
+        stream_qos('lockstep'))
+    return stamps
+
+
+@pytest.mark.ros
+def test_the_lockstep_reference_serves_the_feed_with_its_reliable_reader(lockstep_trio):
+    from rclpy.qos import ReliabilityPolicy
+    reference, estimator, controller = nodes = lockstep_trio[0]
+    helper, executor = lockstep_trio[1:]
+    feed = reference._time_source.feed
+    assert feed is estimator._time_source.feed is controller._time_source.feed
+    assert feed.subscription is None                       # no best-effort reader of its own
+    readers = [s for n in nodes for s in clock_subscriptions(n)]
+    assert len(readers) == 1 and readers[0] in clock_subscriptions(reference)
+    assert readers[0].qos_profile.reliability == ReliabilityPolicy.RELIABLE
+    stamps = reference_samples(helper, executor)
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: graph_readers(helper) == ['reference'],
+               f'not one reader: {graph_readers(helper)}')
+    for k, ns in enumerate((1_000_000, 2_000_000, 3_000_000)):
+        tick(pub, executor, nodes, ns)                        # every clock follows
+        spin_until(executor, lambda: len(stamps) == k + 1, f'no sample for tick {ns}')
+    assert stamps == [1_000_000, 2_000_000, 3_000_000]      # one sample per tick
+
+
+@pytest.mark.ros
+def test_the_feed_reads_for_itself_again_when_the_reference_goes(lockstep_trio):
+    reference, estimator, controller = lockstep_trio[0]
+    helper, executor = lockstep_trio[1:]
+    feed = estimator._time_source.feed
+    executor.remove_node(reference)
+    reference.destroy_node()
+    assert feed.subscription is not None and feed.host in (estimator, controller)
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: graph_readers(helper) == [feed.host.get_name()],
+               f'no reader of the feed: {graph_readers(helper)}')
+    tick(pub, executor, [estimator, controller], 8_000_000_000)
+
+
+@pytest.mark.ros
+def test_a_bad_tick_through_the_reference_is_counted_once_by_each_node(lockstep_trio):
+    nodes = lockstep_trio[0]
+    helper, executor = lockstep_trio[1:]
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: graph_readers(helper) == ['reference'], 'no reader')
+    tick(pub, executor, nodes, 1_000_000)
+    pub.publish(b'\x00\x01\x00\x00\x09\x00')
+    spin_until(executor, lambda: all(n.diagnostics.rejected.get(('/clock', 'malformed'))
+                                     for n in nodes), 'not counted by every node')
+    executor.spin_once(timeout_sec=0.05)
+    assert [n.diagnostics.rejected[('/clock', 'malformed')] for n in nodes] == [1, 1, 1]
+    tick(pub, executor, nodes, 2_000_000)
