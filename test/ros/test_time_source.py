@@ -108,16 +108,15 @@ def test_use_sim_time_false_through_the_parameter_service(graph):
     assert abs(now - time.time_ns()) < 1_000_000_000    # system time again
 
 
-@pytest.fixture
-def composed(domain_id):
-    """Return (estimator, controller: one process on sim time, a helper node, an executor)."""
+def one_process(domain_id, *names: str):
+    """Yield (the named nodes, lockstep on sim time in one context; a helper; an executor)."""
     rclpy = pytest.importorskip('rclpy')
-    from adaptive_friction_ros.nodes.controller import ControllerNode
-    from adaptive_friction_ros.nodes.estimator import EstimatorNode
+    from adaptive_friction_ros.launch.container import node_factories
     from rclpy.executors import SingleThreadedExecutor
     rclpy.init(args=['container', '--ros-args', '-p', 'mode:=lockstep', '-p',
                      'use_sim_time:=true'], domain_id=domain_id)
-    nodes = [EstimatorNode(), ControllerNode()]
+    factories = node_factories()
+    nodes = [factories[name]() for name in names]
     helper = rclpy.create_node('clock_source')
     executor = SingleThreadedExecutor()
     for node in (*nodes, helper):
@@ -130,6 +129,12 @@ def composed(domain_id):
         except Exception:  # noqa: B902 - a test destroyed it already
             pass
     rclpy.try_shutdown()
+
+
+@pytest.fixture
+def composed(domain_id):
+    """Return (estimator, controller: one process on sim time, a helper node, an executor)."""
+    yield from one_process(domain_id, 'estimator', 'controller')
 
 
 def set_use_sim_time(helper, executor, node, value: bool) -> None:
@@ -282,29 +287,10 @@ def test_a_node_remapping_clock_elsewhere_has_a_feed_of_its_own(domain_id):
 @pytest.fixture
 def lockstep_trio(domain_id):
     """Return (reference, estimator, controller in one process on sim time, helper, executor)."""
-    rclpy = pytest.importorskip('rclpy')
-    from adaptive_friction_ros.nodes.controller import ControllerNode
-    from adaptive_friction_ros.nodes.estimator import EstimatorNode
-    from adaptive_friction_ros.nodes.reference import ReferenceNode
-    from rclpy.executors import SingleThreadedExecutor
-    rclpy.init(args=['container', '--ros-args', '-p', 'mode:=lockstep', '-p',
-                     'use_sim_time:=true'], domain_id=domain_id)
-    nodes = [ReferenceNode(), EstimatorNode(), ControllerNode()]
-    helper = rclpy.create_node('clock_source')
-    executor = SingleThreadedExecutor()
-    for node in (*nodes, helper):
-        executor.add_node(node)
-    yield nodes, helper, executor
-    executor.shutdown()
-    for node in (helper, *nodes):
-        try:
-            node.destroy_node()
-        except Exception:  # noqa: B902 - a test destroyed it already
-            pass
-    rclpy.try_shutdown()
+    yield from one_process(domain_id, 'reference', 'estimator', 'controller')
 
 
-def reference_samples(helper, executor):
+def reference_samples(helper):
     """Return the list the /reference stamps (ns) arrive in."""
     from adaptive_friction_ros.ros.qos import stream_qos
     from trajectory_msgs.msg import JointTrajectory
@@ -327,7 +313,7 @@ def test_the_lockstep_reference_serves_the_feed_with_its_reliable_reader(lockste
     readers = [s for n in nodes for s in clock_subscriptions(n)]
     assert len(readers) == 1 and readers[0] in clock_subscriptions(reference)
     assert readers[0].qos_profile.reliability == ReliabilityPolicy.RELIABLE
-    stamps = reference_samples(helper, executor)
+    stamps = reference_samples(helper)
     pub = clock_publisher(helper)
     spin_until(executor, lambda: graph_readers(helper) == ['reference'],
                f'not one reader: {graph_readers(helper)}')
