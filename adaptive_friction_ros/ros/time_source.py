@@ -150,21 +150,23 @@ class ClockFeed:
         """
         Set every member's clocks to the time serialized in ``data``; return it (ns).
 
-        A payload that does not read is reported to every member, and to the serving node
-        it came through (``server``) if that node is not a member; it returns None.
+        A payload that does not read, or a time before 0 (no ROS time can hold it: rclpy
+        would raise inside the executor), is reported to every member, and to the serving
+        node it came through (``server``) if that node is not a member; it returns None.
         """
         try:
-            stamp = read_clock(data).clock
+            ns = stamp_to_ns(read_clock(data).clock)
+            if ns < 0:
+                raise CdrError(f'time {ns} ns is before 0')
         except CdrError as exc:
             told = set()
-            for member in list(self.members):
+            for member in self.members:
                 if member.on_error is not None:
                     member.on_error(exc)
                     told.add(member._get_node())
             if server is not None and server[2] is not None and server[0]() not in told:
                 server[2](exc)
             return None
-        ns = stamp_to_ns(stamp)
         now = Time(nanoseconds=ns, clock_type=ClockType.ROS_TIME)
         for member in self.members:
             member._last_time_set = now

@@ -117,7 +117,8 @@ def one_process(domain_id, *names: str):
                      'use_sim_time:=true'], domain_id=domain_id)
     factories = node_factories()
     nodes = [factories[name]() for name in names]
-    helper = rclpy.create_node('clock_source')
+    # not on sim time: rclpy's own TimeSource raises on a tick before 0 (see below)
+    helper = rclpy.create_node('clock_source', use_global_arguments=False)
     executor = SingleThreadedExecutor()
     for node in (*nodes, helper):
         executor.add_node(node)
@@ -175,7 +176,7 @@ def test_nodes_of_one_process_share_one_clock_subscription(composed):
     assert estimator._time_source.feed is controller._time_source.feed
     pub = clock_publisher(helper)
     spin_until(executor, lambda: pub.get_subscription_count() >= 1, 'no /clock reader')
-    # one reader on the graph for both (the helper, also on sim time, has rclpy's own)
+    # one reader on the graph for both
     host = estimator._time_source.feed.host
     assert host in nodes
     spin_until(executor, lambda: graph_readers(helper) == [host.get_name()],
@@ -350,3 +351,22 @@ def test_a_bad_tick_through_the_reference_is_counted_once_by_each_node(lockstep_
     executor.spin_once(timeout_sec=0.05)
     assert [n.diagnostics.rejected[('/clock', 'malformed')] for n in nodes] == [1, 1, 1]
     tick(pub, executor, nodes, 2_000_000)
+
+
+@pytest.mark.ros
+def test_a_tick_before_time_zero_is_counted_and_stops_nothing(lockstep_trio):
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    nodes = lockstep_trio[0]
+    helper, executor = lockstep_trio[1:]
+    stamps = reference_samples(helper)
+    pub = clock_publisher(helper)
+    spin_until(executor, lambda: graph_readers(helper) == ['reference'], 'no reader')
+    tick(pub, executor, nodes, 1_000_000)
+    pub.publish(Clock(clock=Time(sec=-3, nanosec=0)))    # int32 sec: a user can send it
+    spin_until(executor, lambda: all(n.diagnostics.rejected.get(('/clock', 'malformed'))
+                                     for n in nodes), 'not counted by every node')
+    assert all(n.get_clock().now().nanoseconds == 1_000_000 for n in nodes)
+    tick(pub, executor, nodes, 2_000_000)                # the graph goes on
+    spin_until(executor, lambda: stamps == [1_000_000, 2_000_000],
+               f'samples: {stamps}')
