@@ -7,7 +7,9 @@ Runs the installed ``launcher`` (install prefix from ``$AFR_INSTALL_PREFIX``, el
 is one ``launcher --scenario fig3a --mode realtime --duration D`` run:
 
 * ``processes``: one process per node (the default graph), controller ``trigger: state``;
-* ``composed``: ``--compose`` (one process, the EventsExecutor);
+* ``composed``: ``--compose`` (one process, the EventsExecutor, messages between its nodes
+  handed over in the process as well);
+* ``composed_middleware``: ``--compose --no-local-delivery`` (through the middleware only);
 * ``processes_timer`` / ``composed_timer``: the controller on its own cycle
   (``trigger: timer``): the phase the state trigger removes;
 * ``composed_single``: ``--compose --executor single`` (the SingleThreadedExecutor);
@@ -18,11 +20,15 @@ with, per entry: ``control_rate_hz``, ``control_rate_error_pct``, ``period_jitte
 ``khat_settling_time_s`` (|khat - kc| <= 5 % kc for good), ``khat_final``, ``kc``,
 ``rms_error``, ``cpu_share`` (cores, per process, from /proc over the run: graph.json),
 ``graph_cpu_share`` (the nodes' processes, without the launcher's monitor) and
-``cycle_cost_us`` (per node: p50/p99 of its compute time per cycle, from /diagnostics) and
+``cycle_cost_us`` (per node: p50/p99 of its compute time per cycle, from /diagnostics),
+``controller_latency_us`` (p50/p99 from the controller's /diagnostics: publish time minus
+the stamp of the state each command was built from, paired exactly) and
 ``monitor_lost_messages`` (per topic, what the best-effort monitor missed).
 ``lockstep``: ``launcher --scenario fig3e --mode lockstep --duration 3`` in steps/s, for
-both arrangements.  ``--load N`` starts N busy processes beside every run (``load`` in the
-JSON), so one can see how the loop degrades on a loaded machine; ``--only`` picks entries.
+both arrangements: ``steps_per_s`` over the launcher's run (with the start call and the
+streams' collection) and ``graph_steps_per_s`` from the first to the last state
+published.  ``--load N`` starts N busy processes beside every run (``load`` in the JSON),
+so one can see how the loop degrades on a loaded machine; ``--only`` picks entries.
 
 Prints one JSON object (also ``load_average_1min`` at the start: the machine is shared).
 """
@@ -50,6 +56,7 @@ import numpy as np  # noqa: E402
 ENTRIES = {
     'processes': (),
     'composed': ('--compose',),
+    'composed_middleware': ('--compose', '--no-local-delivery'),
     'processes_timer': ('TIMER',),
     'composed_timer': ('--compose', 'TIMER'),
     'composed_single': ('--compose', '--executor', 'single'),
@@ -104,6 +111,15 @@ def cycle_costs(graph: dict) -> dict:
     return out
 
 
+def controller_latency(graph: dict) -> dict | None:
+    """Return the controller's own {p50, p99} latency (us) from graph.json, if reported."""
+    for name, values in graph.get('diagnostics', {}).items():
+        if name.split(':')[0].endswith('controller') and 'latency_p99_us' in values:
+            return {'p50': float(values['latency_p50_us']),
+                    'p99': float(values['latency_p99_us'])}
+    return None
+
+
 def realtime_figures(metrics: dict, graph: dict, out: Path | None = None) -> dict:
     """
     Return the figures of one realtime run from its metrics.json and graph.json.
@@ -126,6 +142,7 @@ def realtime_figures(metrics: dict, graph: dict, out: Path | None = None) -> dic
         'rms_error': metrics['rms_error'][0],
         'cpu_share': graph['cpu_share'], 'graph_cpu_share': graph['graph_cpu_share'],
         'cycle_cost_us': cycle_costs(graph),
+        'controller_latency_us': controller_latency(graph),
         **({'monitor_lost_messages': lost} if out is not None else {}),
     }
 
@@ -190,6 +207,7 @@ def main(argv: list[str] | None = None) -> int:
                 speed = re.search(r'lockstep speed (\d+) steps/s', text)
                 result['lockstep'][name] = {
                     'steps_per_s': int(speed.group(1)) if speed else None,
+                    'graph_steps_per_s': graph.get('graph_steps_per_s'),
                     'cpu_share': graph['cpu_share'],
                     'cycle_cost_us': cycle_costs(graph)}
     print(json.dumps(result))

@@ -61,24 +61,30 @@ def latest_before(times: np.ndarray, bounds: np.ndarray) -> np.ndarray:
                            side='left') - 1
 
 
-def loop_timing(command_times: np.ndarray, state_arrivals: np.ndarray,
+def loop_timing(command_times: np.ndarray, state_times: np.ndarray,
                 state_stamps: np.ndarray, *, nominal_ns: float | None = None,
                 command_arrivals: np.ndarray | None = None) -> dict[str, Any] | None:
     """
     Return the realtime ``timing`` of a run, or None when there are too few commands.
 
-    ``command_times``: when each command was sent (or logged), ns; ``state_arrivals``: when
-    each state arrived where the commands were observed; ``state_stamps``: each state's
-    stamp (the plant samples it then).  Only commands within the span of the states count.
-    ``control_rate_hz`` from the command times; ``period_jitter_p99_us`` = p99 of
-    |period - nominal| (nominal: ``nominal_ns``, else the median period); ``overruns`` =
-    periods longer than 1.5 nominal; ``latency_p50_us``/``latency_p99_us`` = state stamp ->
-    the arrival of the first command sent after the state arrived (``command_arrivals``:
-    when each command arrived, if it differs from ``command_times``).
+    ``command_times``: when each command was sent (or logged), ns; ``state_times``: when
+    each state was published (its source time), or, where that is not known (a bag's log
+    times), when it arrived where the commands were observed; ``state_stamps``: each
+    state's stamp (the plant samples it then).  Only commands within the span of the
+    states count.  ``control_rate_hz`` from the command times; ``period_jitter_p99_us`` =
+    p99 of |period - nominal| (nominal: ``nominal_ns``, else the median period);
+    ``overruns`` = periods longer than 1.5 nominal; ``latency_p50_us``/``latency_p99_us`` =
+    state stamp -> the arrival of the first command sent after the state's time
+    (``command_arrivals``: when each command arrived, if it differs from
+    ``command_times``).  That command is the one built from the state while the loop
+    keeps up (a command can only follow its state's publication, and the one before it
+    went out before this state); an observer's arrival time stands in for the
+    publication only where the observer hears the state before the controller commands
+    it, which a composed graph's in-process delivery does not wait for.
     """
     cmd = np.asarray(command_times, dtype=np.int64)
     cmd_arrivals = cmd if command_arrivals is None else np.asarray(command_arrivals, np.int64)
-    arrivals = np.asarray(state_arrivals, dtype=np.int64)
+    arrivals = np.asarray(state_times, dtype=np.int64)
     stamps = np.asarray(state_stamps, dtype=np.int64)
     if arrivals.size >= 2:
         keep = (cmd >= arrivals[0]) & (cmd <= arrivals[-1])

@@ -2,8 +2,8 @@
 ``launcher``: run a scenario as a ROS 2 graph of the installed nodes and collect the result.
 
 ``launcher --scenario NAME [--mode realtime|lockstep] [--duration S] [--params FILE ...]
-[--namespace NS] [--compose] [--executor KIND] [--external NODES] [--out DIR]
-[--record DIR] [--rt-priority N] [--restart N] [--no-plots]``.  Exit codes:
+[--namespace NS] [--compose] [--no-local-delivery] [--executor KIND] [--external NODES]
+[--out DIR] [--record DIR] [--rt-priority N] [--restart N] [--no-plots]``.  Exit codes:
 0 done, 1 a node died or the run failed, 2 bad arguments, scenario or parameters, or a
 graph with the same node names already runs in this domain and namespace, 130 interrupted.
 """
@@ -45,7 +45,9 @@ def summary(result: RunResult) -> str:
         lines.append('  messages the monitor missed (best effort; rows and timing without '
                      'them): ' + ', '.join(f'{topic} {n}' for topic, n in lost.items()))
     if result.steps_per_s:
-        lines.append(f'  lockstep speed {result.steps_per_s:.0f} steps/s')
+        own = result.graph.get('graph_steps_per_s')
+        lines.append(f'  lockstep speed {result.steps_per_s:.0f} steps/s'
+                     + (f' (the graph alone, first to last state: {own:.0f})' if own else ''))
     if result.graph.get('cpu_share'):
         shares = result.graph['cpu_share']
         lines.append(f'  cpu share (cores): graph {result.graph["graph_cpu_share"]:.2f} ('
@@ -132,6 +134,10 @@ def build_parser() -> argparse.ArgumentParser:
                              'on one executor (the `container` executable) instead of one '
                              'process each: lower latency and CPU, same topics and names; '
                              'the recorder keeps its own process')
+    parser.add_argument('--no-local-delivery', action='store_true',
+                        help='with --compose in realtime: deliver messages between the '
+                             'composed nodes through the middleware only (by default each '
+                             'is also handed to the readers in the process directly)')
     parser.add_argument('--executor', choices=EXECUTORS, default=None,
                         help="every node's executor (default: the nodes' parameter, "
                              f'{EXECUTORS[0]})')
@@ -169,6 +175,7 @@ def main(args: Sequence[str] | None = None) -> int:
                             record=opts.record, plots=not opts.no_plots,
                             rt_priority=opts.rt_priority, restart=opts.restart,
                             compose=opts.compose, executor=opts.executor,
+                            local_delivery=not opts.no_local_delivery,
                             external=[n for n in opts.external.split(',') if n.strip()])
     except ScenarioError as exc:
         msg = str(exc)

@@ -8,7 +8,10 @@ in one process and spun by one executor (the ``executor`` parameter every node c
 they must agree).  Messages still go through the middleware, so ``ros2 topic echo``, a
 recorder in another process and ``analyze`` see the same graph; what composition saves is
 the process hops (one wake-up per message instead of one per process) and four
-interpreters' worth of CPU.
+interpreters' worth of CPU.  In realtime the nodes also hand their messages to each other
+directly (:mod:`adaptive_friction_ros.ros.local_delivery`, as rclcpp's intra-process
+communication), so a cycle's state, estimate and command run in the executor event of the
+plant's timer; ``--no-local-delivery`` leaves every message to the middleware.
 
 ``container [--scenario NAME|FILE] [--nodes plant,reference,estimator,controller[,recorder]]
 [--ros-args ...]``: the ROS arguments apply to every node (``-r __ns:=/robot1``,
@@ -33,7 +36,7 @@ NODE_NAMES = ('plant', 'reference', 'estimator', 'controller', 'recorder')
 DEFAULT_NODES = NODE_NAMES[:4]
 
 USAGE = """usage: container [--help] [--scenario NAME|FILE] [--nodes NAME,NAME,...] \
-[--ros-args ...]
+[--no-local-delivery] [--ros-args ...]
 
 Run the graph's nodes in one process on one executor (a component container).
 
@@ -42,6 +45,9 @@ options:
                         every node as the first params file
   --nodes LIST          comma-separated nodes to compose, from: {names}
                         (default: {default})
+  --no-local-delivery   realtime: deliver messages between these nodes through the
+                        middleware only (by default each is also handed to the readers
+                        in this process directly, in the publishing callback's event)
   --observe FILE        also read the run's five streams in this process and write them
                         to FILE on a call of observer/dump (what `launcher --compose`
                         uses in lockstep; see adaptive_friction_ros.launch.stream_tap)
@@ -101,9 +107,14 @@ def main(args: Sequence[str] | None = None) -> int:
         print(USAGE.format(names=', '.join(NODE_NAMES), default=','.join(DEFAULT_NODES)))
         return 0
     names, scenario, observe = list(DEFAULT_NODES), None, None
+    local_delivery = True
     i = 0
     while i < len(own):
         opt = own[i]
+        if opt == '--no-local-delivery':
+            local_delivery = False
+            i += 1
+            continue
         if opt in ('--nodes', '--scenario', '--observe') and i + 1 < len(own):
             value = own[i + 1]
             i += 2
@@ -138,7 +149,7 @@ def main(args: Sequence[str] | None = None) -> int:
         helpers.append(lambda: StreamTap(observe))
     return run_nodes([table[n] for n in names],
                      [os.path.basename(argv[0]) or 'container', '--ros-args', *ros_args],
-                     helpers=helpers)
+                     helpers=helpers, local_delivery=local_delivery)
 
 
 if __name__ == '__main__':

@@ -64,7 +64,7 @@ class Launcher:
                  out_dir: str | Path | None = None, record: str | Path | None = None,
                  connect_timeout_s: float = 30.0, stall_timeout_s: float = 20.0,
                  plots: bool = True, rt_priority: int = 0, restart: int = 0,
-                 compose: bool = False, executor: str | None = None,
+                 compose: bool = False, executor: str | None = None, local_delivery=True,
                  external: Sequence[str] = (), echo: Callable[[str], None] = print) -> None:
         if mode not in ('realtime', 'lockstep'):
             raise ScenarioError(f'unknown mode {mode!r}; known: realtime, lockstep')
@@ -77,6 +77,8 @@ class Launcher:
         if executor is not None and executor not in EXECUTORS:
             raise ScenarioError(f'unknown executor {executor!r}; known: {", ".join(EXECUTORS)}')
         self.compose = bool(compose)
+        # composed realtime: the nodes hand their messages over in the process too
+        self.local_delivery = self.compose and bool(local_delivery) and mode == 'realtime'
         self.tap = self.compose and mode == 'lockstep'   # streams read in the container
         self.executor = executor
         self.external = external_nodes(external, NODES)   # waited for, not started
@@ -88,8 +90,7 @@ class Launcher:
         self.params_files = [params] if isinstance(params, (str, Path)) else list(params)
         self.scenario: Scenario = load_scenario(scenario, duration=duration,
                                                 extra_files=self.params_files)
-        self.mode = mode
-        self.namespace = normalize_namespace(namespace)
+        self.mode, self.namespace = mode, normalize_namespace(namespace)
         self.out_dir = Path(out_dir or Path('out') / 'launcher' / self.scenario.name)
         self.record = Path(record) if record else None
         self.connect_timeout_s, self.stall_timeout_s = connect_timeout_s, stall_timeout_s
@@ -97,8 +98,7 @@ class Launcher:
         self.children: list[Child] = []
         self.recorder: Child | None = None
         self._stop_signal: int | None = None
-        self._rt_failed = False
-        self._next_graph_check = 0.0
+        self._rt_failed, self._next_graph_check = False, 0.0
         self._warned: set[tuple[str, str]] = set()
         self._monitor = None
 
@@ -112,15 +112,10 @@ class Launcher:
         return args
 
     def _prioritize(self, pid: int) -> None:
-        """
-        Put ``pid`` (0: this thread) under SCHED_FIFO ``rt_priority`` when asked.
-
-        Threads created afterwards (the middleware's) inherit the policy.  Without the
-        permission (CAP_SYS_NICE or an rtprio limit) it warns once and goes on.
-        """
+        """Put ``pid`` (0: this thread; later threads inherit it) under SCHED_FIFO if asked."""
         if not self.rt_priority or self._rt_failed:
             return
-        try:
+        try:   # needs CAP_SYS_NICE or an rtprio limit; without, warn once and go on
             os.sched_setscheduler(pid, os.SCHED_FIFO, os.sched_param(self.rt_priority))
         except (OSError, AttributeError) as exc:
             self._rt_failed = True
@@ -143,7 +138,8 @@ class Launcher:
                 cmd += ['-p', 'use_sim_time:=true']
             self.recorder = self._spawn('recorder', cmd)
         if self.compose:   # one process, one executor (the recorder keeps its own)
-            cmd = [str(find_executable('container')), '--nodes', ','.join(self.started_nodes)]
+            cmd = [str(find_executable('container')), '--nodes', ','.join(self.started_nodes),
+                   *([] if self.local_delivery or self.tap else ['--no-local-delivery'])]
             if self.tap:   # written on the monitor's request, read and removed by it
                 cmd += ['--observe', str(run_params.with_name('streams.npz'))]
             cmd += [*self._ros_args(), '--params-file', str(run_params)]
@@ -231,6 +227,7 @@ class Launcher:
                            monitor, '')
             wall = time.monotonic() - t0
             graph = {'compose': self.compose, 'mode': self.mode,
+                     'local_delivery': self.local_delivery,
                      **cpu_report(cpu0, cpu_snapshot(self.children, self.recorder), wall),
                      'diagnostics': dict(sorted(monitor.diagnostics.items()))}
             if self.rt_priority and not self._rt_failed:  # decoding is no realtime work
@@ -238,6 +235,8 @@ class Launcher:
             try:
                 trace = monitor.observed.trace()
                 timing = monitor.observed.timing() if self.mode == 'realtime' else None
+                if self.mode == 'lockstep':   # without the start call and the collection
+                    graph['graph_steps_per_s'] = monitor.observed.steps_per_s()
             except RuntimeError as exc:
                 raise LaunchError(f'no usable trace: {exc}') from None
         finally:

@@ -124,6 +124,17 @@ class ObservedRun(StreamLog):
             self._usable = (key, self._usable_rows())
         return self._usable[1]
 
+    def steps_per_s(self) -> float | None:
+        """
+        Return the graph's lockstep speed: states published per second of wall time.
+
+        From the source times of the run's first and last state, so the launcher's start
+        call and the collection of the streams (the stream tap's dump) do not count.
+        """
+        sent = sorted(self.sent['state'])[:self.scenario.steps]
+        span = sent[-1] - sent[0] if len(sent) > 1 else 0
+        return (len(sent) - 1) * 1e9 / span if span > 0 else None
+
     def _usable_rows(self) -> int:
         order = JointOrder(self.scenario.joints)
         rows = [len(self._states(order)[0]),
@@ -160,13 +171,12 @@ class ObservedRun(StreamLog):
         keep = np.asarray(keep, dtype=np.int64)
         return values, recv[keep], keep
 
-    def _states(self, order: JointOrder) -> tuple[list, np.ndarray]:
-        """Return the usable states (stamps strictly increasing) and their arrivals."""
+    def _states(self, order: JointOrder) -> tuple[list, np.ndarray, np.ndarray]:
+        """Return the usable states (stamps strictly increasing), arrivals and indices."""
         def parse(msg):
             x, v, _ = order.joint_state(msg, need_effort=True)
             return stamp_to_ns(msg.header.stamp), x, v
-        states, arrivals, _ = self._newer(self._valid('state', parse), 'state')
-        return states, arrivals
+        return self._newer(self._valid('state', parse), 'state')
 
     def _newer(self, stream, key: str):
         """Keep the messages whose stamp (first item) is newer than every earlier one."""
@@ -207,7 +217,7 @@ class ObservedRun(StreamLog):
         """Return the trace of the run (see the module docstring)."""
         self.rejected = {}
         order = JointOrder(self.scenario.joints)
-        states, arrivals = self._states(order)
+        states, arrivals, _ = self._states(order)
         bounds = next_arrivals(arrivals)
         lockstep = self.mode == 'lockstep'
         if lockstep:
@@ -270,14 +280,16 @@ class ObservedRun(StreamLog):
     def timing(self) -> dict | None:
         """Return the realtime timing figures of metrics.json (see core.alignment)."""
         self.rejected = {}
-        states, arrivals = self._states(JointOrder(self.scenario.joints))
+        states, _, kept_states = self._states(JointOrder(self.scenario.joints))
         stamps = np.asarray([state[0] for state in states], dtype=np.int64)
+        # when each state was published: a command follows the publication of its state
+        published = np.asarray(self.sent['state'], dtype=np.int64)[kept_states]
         _, cmd_arrivals, kept = self._valid('cmd', lambda m: read_array(m, self.n))
         sent = np.asarray(self.sent['cmd'], dtype=np.int64)[kept]
         if stamps.size:   # the run's window: duration from the first state
             keep = sent < stamps[0] + self.scenario.steps * self.scenario.dt_ns
             sent, cmd_arrivals = sent[keep], cmd_arrivals[keep]
-        return loop_timing(sent, arrivals, stamps, nominal_ns=self.scenario.dt_ns,
+        return loop_timing(sent, published, stamps, nominal_ns=self.scenario.dt_ns,
                            command_arrivals=cmd_arrivals)
 
 

@@ -25,6 +25,7 @@ from adaptive_friction_ros.core.paramspec import ParameterError
 from adaptive_friction_ros.core.topics import CLOCK
 from adaptive_friction_ros.ros.cycles import FixedRate
 from adaptive_friction_ros.ros.diagnostics import LoopDiagnostics, OK, WARN
+from adaptive_friction_ros.ros.local_delivery import LocalDelivery
 from adaptive_friction_ros.ros.messages import InputRejected, SerializedReader
 from adaptive_friction_ros.ros.parameters import NodeParameters
 from adaptive_friction_ros.ros.time_source import use_raw_time_source
@@ -48,6 +49,8 @@ class LoopNode(Node):
     section = ''
 
     def __init__(self, name: str) -> None:
+        self.local = None
+        self._local_readers: dict[Any, Any] = {}     # subscription -> its LocalReader
         # every override becomes a declared parameter first, so NodeParameters can read
         # and check them all (an unknown one is an error) through the public API
         super().__init__(name, automatically_declare_parameters_from_overrides=True)
@@ -66,6 +69,8 @@ class LoopNode(Node):
         values = self.parameters.values
         self.mode = self.timing_mode(values)
         self._check_time_source()
+        #: the process's in-process delivery (a composed realtime graph), else None
+        self.local = LocalDelivery.of(self.context) if self.mode == 'realtime' else None
         realtime = self.mode == 'realtime' and 'rate_hz' in values
         self.diagnostics = LoopDiagnostics(
             self, nominal_rate_hz=values['rate_hz'] if realtime else None, status=self.status)
@@ -115,9 +120,15 @@ class LoopNode(Node):
         """Start a fixed-rate cycle on absolute deadlines, woken by a steady-clock timer."""
         cycle = FixedRate(period_ns, callback)
 
+        local = self.local
+
         def wake() -> None:
-            if not self.done:       # a node that is done runs no more cycles
+            if self.done:           # a node that is done runs no more cycles
+                return
+            if local is None:
                 cycle.run_pending()
+            else:                   # then what the cycle published, to this process's readers
+                local.run(cycle.run_pending)
         cycle.timer = self.create_timer(period_ns / 1e9, wake, clock=self._steady)
         self.cycles.append(cycle)
         return cycle
@@ -125,13 +136,14 @@ class LoopNode(Node):
     # -- publishers ------------------------------------------------------------------------
     def create_writer(self, msg_type: Any, topic: str, qos: Any) -> Writer:
         """Return a counted publisher."""
-        writer = Writer(self.create_publisher(msg_type, topic, qos))
+        writer = Writer(self.create_publisher(msg_type, topic, qos), local=self.local)
         self.writers.append(writer)
         return writer
 
     def create_array_writer(self, topic: str, qos: Any, n: int) -> ArrayWriter:
         """Return a counted per-joint Float64MultiArray publisher that refuses non-finite."""
-        writer = ArrayWriter(self.create_publisher(Float64MultiArray, topic, qos), n)
+        writer = ArrayWriter(self.create_publisher(Float64MultiArray, topic, qos), n,
+                             local=self.local)
         self.writers.append(writer)
         return writer
 
@@ -145,7 +157,9 @@ class LoopNode(Node):
         built field by field); a :class:`~.messages.SerializedReader` reads the loop's input
         types in 2-8 us (2 while the stream keeps its layout), as views with the message's
         attribute names, so the input checks are the same.  A payload that does not
-        deserialise is rejected (counted and logged as ``malformed``).
+        deserialise is rejected (counted and logged as ``malformed``).  With local
+        delivery on, the same callback also takes this process's messages of ``topic``
+        directly, and drops their middleware copies (:mod:`~.local_delivery`).
         """
         read = SerializedReader(msg_type)
 
@@ -153,7 +167,26 @@ class LoopNode(Node):
             msg = self.parse(topic, read, data)
             if msg is not None:
                 callback(msg)
-        return self.create_subscription(msg_type, topic, on_bytes, qos, raw=True)
+        local = self.local
+        if local is None:
+            return self.create_subscription(msg_type, topic, on_bytes, qos, raw=True)
+        entry = None
+
+        def on_middleware_bytes(data: bytes) -> None:
+            if not entry.is_echo(data):
+                local.run(on_bytes, data)
+        subscription = self.create_subscription(msg_type, topic, on_middleware_bytes, qos,
+                                                raw=True)
+        entry = local.reader(subscription.topic_name, msg_type, on_bytes)
+        self._local_readers[subscription] = entry
+        return subscription
+
+    def destroy_subscription(self, subscription: Any) -> bool:
+        """Destroy ``subscription`` (and its local reader, if it has one)."""
+        entry = self._local_readers.pop(subscription, None)
+        if entry is not None:
+            self.local.remove(entry)
+        return super().destroy_subscription(subscription)
 
     def parse(self, topic: str, parse: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         """Return the parsed message, or None after counting and logging an InputRejected."""
@@ -246,4 +279,7 @@ class LoopNode(Node):
         """Leave the process's /clock feed first (its subscription may live on this node)."""
         self._time_source.feed.release(self)
         self._time_source.detach_node()
+        for entry in self._local_readers.values():
+            self.local.remove(entry)
+        self._local_readers.clear()
         super().destroy_node()

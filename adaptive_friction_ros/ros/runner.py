@@ -29,12 +29,14 @@ from typing import Callable, Sequence
 from adaptive_friction_ros.core.node_params import EXECUTORS
 from adaptive_friction_ros.core.params import SECTIONS
 from adaptive_friction_ros.core.paramspec import ParameterError
+from adaptive_friction_ros.ros.local_delivery import LocalDelivery
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
+from rclpy.utilities import get_default_context
 import yaml
 
 __all__ = ['run_node', 'run_nodes', 'usage', 'check_ros_arguments', 'make_executor',
@@ -224,7 +226,7 @@ def run_node(node_cls: Callable, args: Sequence[str] | None = None, *, prog: str
 
 
 def run_nodes(factories: Sequence[Callable], argv: Sequence[str], *,
-              helpers: Sequence[Callable] = ()) -> int:
+              helpers: Sequence[Callable] = (), local_delivery: bool = False) -> int:
     """
     Run the nodes ``factories`` make, in one process on one executor; return the exit code.
 
@@ -259,6 +261,9 @@ def run_nodes(factories: Sequence[Callable], argv: Sequence[str], *,
     code = 0
     executor = None
     extras: list = []
+    context = get_default_context()
+    if local_delivery:
+        LocalDelivery.enable(context)
     try:
         for factory in factories:
             nodes.append(factory())
@@ -287,6 +292,7 @@ def run_nodes(factories: Sequence[Callable], argv: Sequence[str], *,
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
+        LocalDelivery.disable(context)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return code

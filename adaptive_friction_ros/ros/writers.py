@@ -22,9 +22,13 @@ __all__ = ['Writer', 'ArrayWriter']
 class Writer:
     """A publisher and the number of messages sent through it."""
 
-    def __init__(self, publisher: Any) -> None:
+    def __init__(self, publisher: Any, *, local: Any = None) -> None:
         self.publisher = publisher
         self.sent = 0
+        #: the process's LocalDelivery when this realtime writer's readers may be local
+        self.local = local
+        self._topic = publisher.topic_name
+        self._msg_type = publisher.msg_type
 
     @property
     def topic_name(self) -> str:
@@ -32,9 +36,17 @@ class Writer:
         return self.publisher.topic_name
 
     def publish(self, msg: Any) -> None:
-        """Publish ``msg`` (a message, or its serialized bytes) and count it."""
+        """
+        Publish ``msg`` (a message, or its serialized bytes) and count it.
+
+        Serialized bytes also go to the readers of the topic in this process when local
+        delivery is on (:mod:`~.local_delivery`); a message object reaches them through
+        the middleware only.
+        """
         self.publisher.publish(msg)
         self.sent += 1
+        if self.local is not None and isinstance(msg, bytes):
+            self.local.publish(self._topic, self._msg_type, msg)
 
     def subscription_count(self) -> int:
         """Return the number of matched subscriptions."""
@@ -44,8 +56,8 @@ class Writer:
 class ArrayWriter(Writer):
     """Per-joint values as std_msgs/Float64MultiArray with ``layout.dim[0].label = 'joints'``."""
 
-    def __init__(self, publisher: Any, n: int) -> None:
-        super().__init__(publisher)
+    def __init__(self, publisher: Any, n: int, *, local: Any = None) -> None:
+        super().__init__(publisher, local=local)
         self._cdr = Float64MultiArrayWriter(n, 'joints')
         self.n = n
         self.refused = 0

@@ -31,6 +31,7 @@ def test_help_lists_the_nodes_and_starts_nothing(process_guard, node_env):
     for name in LOOP_NODES + ('recorder',):
         assert name in output
     assert '--scenario' in output and '--ros-args' in output and 'executor' in output
+    assert '--no-local-delivery' in output
     assert '[INFO]' not in output, 'the container started nodes'
 
 

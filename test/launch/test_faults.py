@@ -113,14 +113,17 @@ def test_faults_change_nothing_in_lockstep(launcher, ros_context, tmp_path, grap
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_faults_never_reach_the_actuator_in_realtime(launcher, ros_context, tmp_path):
+# composed: the nodes hand their own messages over in the process (ros.local_delivery) and
+# drop the middleware's copies as echoes; an outside message must still reach each of them
+@pytest.mark.parametrize('graph', [(), ('--compose',)], ids=['processes', 'composed'])
+def test_faults_never_reach_the_actuator_in_realtime(launcher, ros_context, tmp_path, graph):
     limits = tmp_path / 'limits.yaml'
     limits.write_text(f'plant:\n  ros__parameters:\n    effort_limit: [{LIMIT}]\n'
                       f'controller:\n  ros__parameters:\n    effort_limit: [{LIMIT}]\n')
     # 1000 rounds take 20 s from about 1 s into the run; 28 s leave room for an injector
     # that starts late on a loaded machine (a round sent after the run is counted by no node)
     args = ('--scenario', 'fig3a', '--mode', 'realtime', '--duration', '28', '--params',
-            limits, '--no-plots')
+            limits, '--no-plots', *graph)
     code, output = launcher.run(*args, '--out', tmp_path / 'clean', timeout_s=300.0)
     assert code == 0, output
     out = tmp_path / 'faulty'

@@ -9,6 +9,7 @@ order of operations, one message per topic and step).
 from __future__ import annotations
 
 import json
+import re
 
 from adaptive_friction_ros.core.metrics import compute_metrics
 from adaptive_friction_ros.core.scenarios import load_scenario
@@ -51,7 +52,14 @@ def test_lockstep_equals_simulate(launcher, tmp_path, name, duration, graph):
     code, output = launcher.run('--scenario', name, '--mode', 'lockstep', '--duration',
                                 duration, '--out', out, '--no-plots', *graph)
     assert code == 0, output
-    assert 'lockstep speed' in output, output
+    speed = re.search(r'lockstep speed (\d+) steps/s \(the graph alone, first to last '
+                      r'state: (\d+)\)', output)
+    assert speed, output
+    # the graph's own span lies within the launcher's run: never slower than the run
+    wall, own = int(speed.group(1)), int(speed.group(2))
+    assert own >= wall > 0, output
+    assert json.loads((out / 'graph.json').read_text())['graph_steps_per_s'] == \
+        pytest.approx(own, abs=0.5)
     got = Trace.load(out / 'trace.npz')
     want = simulate(load_scenario(name, duration=duration))
     assert got.n_steps == want.n_steps == int(round(duration * 1000))

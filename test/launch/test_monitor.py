@@ -161,3 +161,56 @@ def test_the_monitor_reads_best_effort_in_realtime_and_reliable_in_lockstep(make
         assert sorted(monitor.subs) == ['cmd', 'khat', 'ref', 'state', 'truth']
         assert {sub.qos_profile.reliability for sub in monitor.subs.values()} == {want}
         assert {sub.qos_profile.depth for sub in monitor.subs.values()} == {1000}
+
+
+@pytest.mark.ros
+def test_realtime_latency_pairs_a_command_with_the_state_published_before_it(make_monitor):
+    """
+    A composed graph commands a state before the monitor, in another process, hears it.
+
+    States published 20 us after their stamps reach the monitor 400 us after them; each
+    command goes out 200 us after its state's stamp and arrives 250 us after it.  The
+    command built from a state is the first sent after the state was published: latency
+    250 us every step.  Paired with the first command sent after the state reached the
+    monitor, each state would take the next one: 1250 us.
+    """
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from adaptive_friction_ros.ros.messages import ns_to_stamp
+    monitor = make_monitor('realtime')
+    observed = monitor.observed
+    base = 1_000 * DT_NS
+    for k in range(STEPS + 1):
+        stamp = base + k * DT_NS
+        state = JointState(name=['joint1'], position=[0.0], velocity=[0.0], effort=[1.0])
+        state.header.stamp = ns_to_stamp(stamp)
+        observed.add('state', serialize_message(state), {
+            'publication_sequence_number': k + 1, 'received_timestamp': stamp + 400_000,
+            'source_timestamp': stamp + 20_000})
+        observed.add('cmd', serialize_message(Float64MultiArray(data=[1.0])), {
+            'publication_sequence_number': k + 1, 'received_timestamp': stamp + 250_000,
+            'source_timestamp': stamp + 200_000})
+    timing = observed.timing()
+    assert timing['latency_p50_us'] == pytest.approx(250.0)
+    assert timing['latency_p99_us'] == pytest.approx(250.0)
+    assert timing['control_rate_hz'] == pytest.approx(1000.0)
+
+
+@pytest.mark.ros
+def test_lockstep_speed_runs_from_the_first_to_the_last_state_published(make_monitor):
+    """STEPS states published 250 us apart (arriving in another order): 4000 steps/s."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    monitor = make_monitor('lockstep')
+    observed = monitor.observed
+    assert observed.steps_per_s() is None
+    data = serialize_message(JointState(name=['joint1'], position=[0.0], velocity=[0.0],
+                                        effort=[0.0]))
+    # one more state than the run has (the plant's last): left out
+    for k in (1, 0, 2, 4, 3, STEPS):
+        sent = 5_000_000 + k * 250_000 + (10**9 if k == STEPS else 0)
+        observed.add('state', data, {'publication_sequence_number': k + 1,
+                                     'received_timestamp': sent + 99, 'source_timestamp': sent})
+    assert observed.steps_per_s() == pytest.approx(4000.0)

@@ -21,8 +21,9 @@ TIMING_KEYS = ('control_rate_hz', 'period_jitter_p99_us', 'latency_p50_us', 'lat
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.parametrize('graph', [(), ('--compose',), ('--params', 'TIMER')],
-                         ids=['processes', 'composed', 'timer-trigger'])
+@pytest.mark.parametrize('graph', [(), ('--compose',), ('--compose', '--no-local-delivery'),
+                                   ('--params', 'TIMER')],
+                         ids=['processes', 'composed', 'composed-middleware', 'timer-trigger'])
 def test_realtime_fig3a(launcher, tmp_path, graph):
     out = tmp_path / 'out'
     if graph == ('--params', 'TIMER'):
@@ -49,6 +50,9 @@ def test_realtime_fig3a(launcher, tmp_path, graph):
     # graph.json: each process's CPU share and every node's last /diagnostics
     graph_info = json.loads((out / 'graph.json').read_text())
     assert graph_info['compose'] == ('--compose' in graph)
+    # composed realtime: the nodes hand their messages over in the process unless told not
+    assert graph_info['local_delivery'] == ('--compose' in graph
+                                            and '--no-local-delivery' not in graph)
     assert 0.0 < graph_info['graph_cpu_share'] < 8.0, graph_info
     nodes = graph_info['diagnostics']
     assert set(nodes) == {f'/{n}: loop' for n in ('plant', 'reference', 'estimator',

@@ -1,0 +1,242 @@
+"""
+In-process delivery (adaptive_friction_ros.ros.local_delivery): order, echoes, outsiders.
+
+The first tests drive :class:`LocalDelivery` with plain callables (the order and the echo
+rule are plain logic); the last ones run the real estimator and controller nodes in one
+rclpy context, as the container does, with a helper node as the outside world.
+"""
+
+from __future__ import annotations
+
+import time
+
+from adaptive_friction_ros.ros.local_delivery import ECHO_WINDOW, LocalDelivery
+import pytest
+
+TOPIC, OTHER = '/joint_states', '/friction_estimate'
+
+
+class Log:
+    """Callbacks that record what they got, in one shared list."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, bytes]] = []
+
+    def reader(self, name: str, then=None):
+        def on_bytes(data: bytes) -> None:
+            self.calls.append((name, data))
+            if then is not None:
+                then(data)
+        return on_bytes
+
+
+def test_a_callbacks_publishes_are_delivered_after_it_in_order():
+    bus, log = LocalDelivery(), Log()
+    # the estimator's reader publishes an estimate for each state: it queues behind
+    bus.reader(TOPIC, bytes, log.reader('estimator', lambda d: bus.publish(OTHER, bytes,
+                                                                           b'k' + d)))
+    bus.reader(TOPIC, bytes, log.reader('controller'))
+    bus.reader(OTHER, bytes, log.reader('controller estimate'))
+
+    def cycle() -> None:
+        bus.publish(TOPIC, bytes, b's1')
+        log.calls.append(('cycle end', b''))
+    bus.run(cycle)
+    assert log.calls == [('cycle end', b''), ('estimator', b's1'), ('controller', b's1'),
+                         ('controller estimate', b'ks1')]
+    assert bus.delivered == 3
+
+
+def test_a_publish_outside_a_callback_is_delivered_at_once():
+    bus, log = LocalDelivery(), Log()
+    bus.reader(TOPIC, bytes, log.reader('a'))
+    bus.publish(TOPIC, bytes, b'x')
+    assert log.calls == [('a', b'x')]
+    bus.publish(OTHER, bytes, b'nobody')      # no reader: nothing happens
+    assert bus.delivered == 1
+
+
+def test_only_readers_of_the_same_type_get_it():
+    bus, log = LocalDelivery(), Log()
+    bus.reader(TOPIC, bytes, log.reader('bytes'))
+    bus.reader(TOPIC, str, log.reader('str'))
+    bus.publish(TOPIC, bytes, b'x')
+    assert log.calls == [('bytes', b'x')]
+
+
+def test_the_middleware_copy_of_a_local_message_is_an_echo():
+    bus = LocalDelivery()
+    entry = bus.reader(TOPIC, bytes, lambda d: None)
+    for data in (b'a', b'b', b'c'):
+        bus.publish(TOPIC, bytes, data)
+    assert entry.is_echo(b'a')                 # in order
+    assert not entry.is_echo(b'z')             # an outside message
+    assert entry.is_echo(b'c')                 # b was dropped on the way (latest wins)
+    assert list(entry.pending) == [] and entry.echoes == 2
+    assert not entry.is_echo(b'b')             # gone with the older ones: now an outsider
+
+
+def test_equal_payloads_are_matched_one_for_one():
+    bus = LocalDelivery()
+    entry = bus.reader(OTHER, bytes, lambda d: None)
+    bus.publish(OTHER, bytes, b'same')
+    bus.publish(OTHER, bytes, b'same')
+    assert entry.is_echo(b'same') and entry.is_echo(b'same')
+    assert not entry.is_echo(b'same')          # a third one came from elsewhere
+
+
+def test_the_echo_window_is_bounded():
+    bus = LocalDelivery()
+    entry = bus.reader(TOPIC, bytes, lambda d: None)
+    for i in range(ECHO_WINDOW + 10):          # copies that never come (best effort)
+        bus.publish(TOPIC, bytes, str(i).encode())
+    assert len(entry.pending) == ECHO_WINDOW
+    assert not entry.is_echo(b'0')
+    assert entry.is_echo(str(ECHO_WINDOW + 9).encode())
+
+
+def test_a_removed_reader_gets_nothing_queued_for_it():
+    bus, log = LocalDelivery(), Log()
+    late = bus.reader(TOPIC, bytes, log.reader('late'))
+
+    def cycle() -> None:
+        bus.publish(TOPIC, bytes, b'x')
+        bus.remove(late)                       # the reference drops its start reader
+    bus.run(cycle)
+    assert log.calls == []
+    bus.publish(TOPIC, bytes, b'y')
+    assert log.calls == []
+
+
+def test_a_failing_callback_leaves_the_delivery_usable():
+    bus, log = LocalDelivery(), Log()
+
+    def fail(_data: bytes) -> None:
+        raise RuntimeError('boom')
+    bus.reader(TOPIC, bytes, fail)
+    with pytest.raises(RuntimeError):
+        bus.publish(TOPIC, bytes, b'x')
+    bus.reader(OTHER, bytes, log.reader('b'))
+    bus.publish(OTHER, bytes, b'y')            # not stuck "running"
+    assert log.calls == [('b', b'y')]
+
+
+def test_enable_is_per_context():
+    a, b = object(), object()
+    try:
+        bus = LocalDelivery.enable(a)
+        assert LocalDelivery.enable(a) is bus and LocalDelivery.of(a) is bus
+        assert LocalDelivery.of(b) is None
+    finally:
+        LocalDelivery.disable(a)
+    assert LocalDelivery.of(a) is None
+
+
+# -- the real nodes in one process -----------------------------------------------------------
+TIMEOUT_S = 20.0
+
+
+@pytest.fixture
+def composed(domain_id):
+    """Yield (estimator, controller, helper, executor): realtime, local delivery on."""
+    rclpy = pytest.importorskip('rclpy')
+    from adaptive_friction_ros.launch.container import node_factories
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.utilities import get_default_context
+    rclpy.init(args=['container', '--ros-args', '-p', 'mode:=realtime'], domain_id=domain_id)
+    context = get_default_context()
+    LocalDelivery.enable(context)
+    factories = node_factories()
+    nodes = [factories['estimator'](), factories['controller']()]
+    helper = rclpy.create_node('outside', use_global_arguments=False)
+    executor = SingleThreadedExecutor()
+    for node in (*nodes, helper):
+        executor.add_node(node)
+    yield (*nodes, helper, executor)
+    executor.shutdown()
+    for node in (helper, *nodes):
+        node.destroy_node()
+    rclpy.try_shutdown()
+    LocalDelivery.disable(context)
+
+
+def _publishers(helper):
+    from adaptive_friction_ros.ros.qos import publisher_qos
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    qos = publisher_qos('realtime')
+    return (helper.create_publisher(JointState, '/joint_states', qos),
+            helper.create_publisher(Float64MultiArray, '/friction_estimate', qos))
+
+
+def _state(stamp_ns: int):
+    from sensor_msgs.msg import JointState
+    msg = JointState(name=['joint1'], position=[0.0], velocity=[0.1], effort=[1.0])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    return msg
+
+
+def _wait_matched(executor, publisher, readers: int) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while publisher.get_subscription_count() < readers:
+        assert time.monotonic() < deadline, 'the nodes did not match the helper'
+        executor.spin_once(timeout_sec=0.01)
+
+
+def _spin_until(executor, condition, what: str) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while not condition():
+        assert time.monotonic() < deadline, what
+        executor.spin_once(timeout_sec=0.01)
+
+
+def _estimate_reader(node):
+    return next(e for e in node._local_readers.values() if e.topic == '/friction_estimate')
+
+
+@pytest.mark.ros
+def test_the_estimate_reaches_the_controller_in_the_states_event(composed):
+    estimator, controller, helper, executor = composed
+    states, _ = _publishers(helper)
+    _wait_matched(executor, states, 2)
+    states.publish(_state(time.time_ns()))
+    deadline = time.monotonic() + TIMEOUT_S
+    while estimator.writer.sent == 0:          # one executor event at a time
+        assert time.monotonic() < deadline, 'the estimator got no state'
+        executor.spin_once(timeout_sec=0.01)
+    # the event that ran the estimator's state callback also ran the controller's
+    # estimate callback; through the middleware alone it would be a later event
+    assert controller._n_estimates == 1
+
+
+@pytest.mark.ros
+def test_each_estimate_is_taken_once_and_outside_ones_still_arrive(composed):
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+    estimator, controller, helper, executor = composed
+    states, estimates = _publishers(helper)
+    _wait_matched(executor, states, 2)
+    _wait_matched(executor, estimates, 1)
+    entry = _estimate_reader(controller)
+    n = 20
+    start = time.time_ns()
+    for i in range(n):
+        states.publish(_state(start + i * 1_000_000))
+        _spin_until(executor, lambda: estimator.writer.sent == i + 1, f'state {i}')
+    # the middleware's copies of the local estimates arrive (the reader keeps the latest
+    # one: some are replaced on the way) and are dropped as echoes
+    _spin_until(executor, lambda: not entry.pending, f'{len(entry.pending)} copies pending')
+    assert controller._n_estimates == n
+    echoes = entry.echoes
+    assert 1 <= echoes <= n
+    # an estimate from another node (a tool, a fault) is taken as before
+    outside = Float64MultiArray(data=[7.5])
+    outside.layout.dim = [MultiArrayDimension(label='joints', size=1, stride=1)]
+    estimates.publish(outside)
+    _spin_until(executor, lambda: controller._n_estimates == n + 1, 'the outside estimate')
+    assert list(controller._khat) == [7.5]
+    bad = Float64MultiArray(data=[float('nan')])
+    bad.layout.dim = [MultiArrayDimension(label='joints', size=1, stride=1)]
+    estimates.publish(bad)
+    _spin_until(executor, lambda: controller.diagnostics.rejected_messages == 1,
+                'the outside NaN estimate was not rejected')
+    assert controller._n_estimates == n + 1 and entry.echoes == echoes
