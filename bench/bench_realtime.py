@@ -100,24 +100,26 @@ def run_launcher(env: dict, out: Path, *args: str,
             json.loads((out / 'graph.json').read_text()), proc.stdout)
 
 
+def node_diagnostics(graph: dict) -> dict[str, dict[str, str]]:
+    """Return node name (without namespace) -> its last /diagnostics values, from graph.json."""
+    return {name.split(':')[0].rsplit('/', 1)[-1]: values
+            for name, values in graph.get('diagnostics', {}).items()}
+
+
 def cycle_costs(graph: dict) -> dict:
     """Return node -> {p50, p99} compute time per cycle (us) from graph.json diagnostics."""
-    out = {}
-    for name, values in graph.get('diagnostics', {}).items():
-        if 'cycle_cost_p50_us' in values:
-            out[name.split(':')[0].rsplit('/', 1)[-1]] = {
-                'p50': float(values['cycle_cost_p50_us']),
-                'p99': float(values['cycle_cost_p99_us'])}
-    return out
+    return {node: {'p50': float(values['cycle_cost_p50_us']),
+                   'p99': float(values['cycle_cost_p99_us'])}
+            for node, values in node_diagnostics(graph).items()
+            if 'cycle_cost_p50_us' in values}
 
 
 def controller_latency(graph: dict) -> dict | None:
     """Return the controller's own {p50, p99} latency (us) from graph.json, if reported."""
-    for name, values in graph.get('diagnostics', {}).items():
-        if name.split(':')[0].endswith('controller') and 'latency_p99_us' in values:
-            return {'p50': float(values['latency_p50_us']),
-                    'p99': float(values['latency_p99_us'])}
-    return None
+    values = node_diagnostics(graph).get('controller', {})
+    if 'latency_p99_us' not in values:
+        return None
+    return {'p50': float(values['latency_p50_us']), 'p99': float(values['latency_p99_us'])}
 
 
 def realtime_figures(metrics: dict, graph: dict, out: Path | None = None) -> dict:

@@ -35,7 +35,9 @@ sys.path.insert(0, str(REPO / 'bench'))
 sys.path.insert(0, str(REPO / 'test'))
 
 from adaptive_friction_ros.launch.children import cpu_seconds, spawn, stop_group  # noqa: E402
-from bench_realtime import bench_ros_env, busy_processes, install_prefix  # noqa: E402
+from afr_testing import wait_for  # noqa: E402
+from bench_realtime import (bench_ros_env, busy_processes, cycle_costs,  # noqa: E402
+                            install_prefix)
 
 ARRANGEMENTS = {'local': (), 'middleware': ('--no-local-delivery',)}
 WARM_UP_S = 1.0
@@ -68,11 +70,9 @@ class DiagnosticsReader:
 
     def wait_for(self, condition, timeout_s: float, what: str) -> None:
         """Spin until ``condition()``; RuntimeError naming ``what`` after ``timeout_s``."""
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'{what} within {timeout_s:g} s')
-            self.executor.spin_once(timeout_sec=0.05)
+        if not wait_for(condition, timeout_s=timeout_s, interval_s=0.05,
+                        spin=lambda t: self.executor.spin_once(timeout_sec=t)):
+            raise RuntimeError(f'{what} within {timeout_s:g} s')
 
     def close(self) -> None:
         """Destroy the node."""
@@ -103,10 +103,7 @@ def run_once(reader: DiagnosticsReader, log: Path, extra: tuple[str, ...],
                                             'latency_p50_us', 'latency_p99_us')}
     out.update({key: int(ctl[key]) for key in ('overruns', 'stale_inputs', 'commands')})
     out['cpu_share'] = round((cpu1 - cpu0) / wall, 4)
-    out['cycle_cost_us'] = {name: {'p50': float(v['cycle_cost_p50_us']),
-                                   'p99': float(v['cycle_cost_p99_us'])}
-                            for name, v in sorted(reader.last.items())
-                            if 'cycle_cost_p50_us' in v}
+    out['cycle_cost_us'] = cycle_costs({'diagnostics': reader.last})
     return out
 
 

@@ -139,7 +139,8 @@ class Launcher:
             self.recorder = self._spawn('recorder', cmd)
         if self.compose:   # one process, one executor (the recorder keeps its own)
             cmd = [str(find_executable('container')), '--nodes', ','.join(self.started_nodes),
-                   *([] if self.local_delivery or self.tap else ['--no-local-delivery'])]
+                   *([] if self.local_delivery or self.mode != 'realtime'
+                     else ['--no-local-delivery'])]
             if self.tap:   # written on the monitor's request, read and removed by it
                 cmd += ['--observe', str(run_params.with_name('streams.npz'))]
             cmd += [*self._ros_args(), '--params-file', str(run_params)]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 
 from adaptive_friction_ros.ros.local_delivery import ECHO_WINDOW, LocalDelivery
+from afr_testing import wait_for
 import pytest
 
 TOPIC, OTHER = '/joint_states', '/friction_estimate'
@@ -176,18 +177,15 @@ def _state(stamp_ns: int):
     return msg
 
 
-def _wait_matched(executor, publisher, readers: int) -> None:
-    deadline = time.monotonic() + TIMEOUT_S
-    while publisher.get_subscription_count() < readers:
-        assert time.monotonic() < deadline, 'the nodes did not match the helper'
-        executor.spin_once(timeout_sec=0.01)
-
-
 def _spin_until(executor, condition, what: str) -> None:
-    deadline = time.monotonic() + TIMEOUT_S
-    while not condition():
-        assert time.monotonic() < deadline, what
-        executor.spin_once(timeout_sec=0.01)
+    """Spin one event at a time until ``condition()`` (the test fails with ``what``)."""
+    assert wait_for(condition, timeout_s=TIMEOUT_S, interval_s=0.01,
+                    spin=lambda t: executor.spin_once(timeout_sec=t)), what
+
+
+def _wait_matched(executor, publisher, readers: int) -> None:
+    _spin_until(executor, lambda: publisher.get_subscription_count() >= readers,
+                'the nodes did not match the helper')
 
 
 def _estimate_reader(node):
@@ -200,10 +198,7 @@ def test_the_estimate_reaches_the_controller_in_the_states_event(composed):
     states, _ = _publishers(helper)
     _wait_matched(executor, states, 2)
     states.publish(_state(time.time_ns()))
-    deadline = time.monotonic() + TIMEOUT_S
-    while estimator.writer.sent == 0:          # one executor event at a time
-        assert time.monotonic() < deadline, 'the estimator got no state'
-        executor.spin_once(timeout_sec=0.01)
+    _spin_until(executor, lambda: estimator.writer.sent > 0, 'the estimator got no state')
     # the event that ran the estimator's state callback also ran the controller's
     # estimate callback; through the middleware alone it would be a later event
     assert controller._n_estimates == 1

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 
+from afr_testing import wait_for
 import pytest
 
 TIMEOUT_S = 10.0
@@ -35,10 +36,8 @@ def graph(domain_id):
 
 
 def spin_until(executor, condition, what: str) -> None:
-    deadline = time.monotonic() + TIMEOUT_S
-    while not condition():
-        assert time.monotonic() < deadline, what
-        executor.spin_once(timeout_sec=0.01)
+    assert wait_for(condition, timeout_s=TIMEOUT_S, interval_s=0.01,
+                    spin=lambda t: executor.spin_once(timeout_sec=t)), what
 
 
 def clock_publisher(helper):
@@ -152,6 +151,14 @@ def set_use_sim_time(helper, executor, node, value: bool) -> None:
     helper.destroy_client(client)
 
 
+def host_and_other(composed):
+    """Return (the feed, the node holding its reader, the other node, helper, executor)."""
+    (estimator, controller), helper, executor = composed
+    feed = estimator._time_source.feed
+    host = feed.host
+    return feed, host, controller if host is estimator else estimator, helper, executor
+
+
 def graph_readers(helper) -> list[str]:
     """Return the nodes reading /clock on the graph, but the helper."""
     return sorted(e.node_name for e in helper.get_subscriptions_info_by_topic('/clock')
@@ -169,8 +176,8 @@ def tick(pub, executor, nodes, ns: int) -> None:
 
 @pytest.mark.ros
 def test_nodes_of_one_process_share_one_clock_subscription(composed):
-    estimator, controller = nodes = composed[0]
-    helper, executor = composed[1:]
+    nodes, helper, executor = composed
+    estimator, controller = nodes
     readers = clock_subscriptions(estimator) + clock_subscriptions(controller)
     assert len(readers) == 1 and readers[0].raw
     assert estimator._time_source.feed is controller._time_source.feed
@@ -187,11 +194,7 @@ def test_nodes_of_one_process_share_one_clock_subscription(composed):
 
 @pytest.mark.ros
 def test_the_shared_clock_subscription_moves_when_its_node_leaves_sim_time(composed):
-    estimator, controller = composed[0]
-    helper, executor = composed[1:]
-    feed = estimator._time_source.feed
-    host = feed.host
-    other = controller if host is estimator else estimator
+    feed, host, other, helper, executor = host_and_other(composed)
     assert clock_subscriptions(host) and not clock_subscriptions(other)
     pub = clock_publisher(helper)
     spin_until(executor, lambda: pub.get_subscription_count() >= 1, 'no /clock reader')
@@ -211,11 +214,7 @@ def test_the_shared_clock_subscription_moves_when_its_node_leaves_sim_time(compo
 
 @pytest.mark.ros
 def test_the_shared_clock_survives_its_host_node_destroyed(composed):
-    estimator, controller = composed[0]
-    helper, executor = composed[1:]
-    feed = estimator._time_source.feed
-    host = feed.host
-    other = controller if host is estimator else estimator
+    feed, host, other, helper, executor = host_and_other(composed)
     pub = clock_publisher(helper)
     executor.remove_node(host)
     host.destroy_node()
@@ -239,8 +238,7 @@ def test_nodes_on_a_feed_are_destroyed_cleanly_after_shutdown(composed):
 
 @pytest.mark.ros
 def test_a_bad_clock_payload_is_counted_by_every_node_of_the_feed(composed):
-    nodes = composed[0]
-    helper, executor = composed[1:]
+    nodes, helper, executor = composed
     pub = clock_publisher(helper)
     spin_until(executor, lambda: pub.get_subscription_count() >= 1, 'no /clock reader')
     tick(pub, executor, nodes, 3_000_000_000)
