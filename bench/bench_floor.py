@@ -39,6 +39,7 @@ sys.path.insert(0, str(REPO))
 from adaptive_friction_ros.core import topics  # noqa: E402
 from adaptive_friction_ros.core.alignment import loop_timing  # noqa: E402
 from adaptive_friction_ros.ros.qos import latest_qos, publisher_qos, stream_qos  # noqa: E402
+from adaptive_friction_ros.ros.runner import fine_timer_slack  # noqa: E402
 import numpy as np  # noqa: E402
 
 PERIOD_NS = 1_000_000
@@ -50,8 +51,11 @@ def cpu_seconds() -> float:
     return t.user + t.system
 
 
-def build_graph(rclpy, *, lockstep: bool, raw: bool, log: dict):
-    """Return the four skeleton nodes; ``log`` collects the times the figures need."""
+ROLES = ('plant', 'reference', 'estimator', 'controller')
+
+
+def build_graph(rclpy, *, lockstep: bool, raw: bool, log: dict, roles=ROLES):
+    """Return the skeleton's nodes of ``roles``; ``log`` collects the times the figures need."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -59,10 +63,9 @@ def build_graph(rclpy, *, lockstep: bool, raw: bool, log: dict):
     steady = Clock(clock_type=ClockType.STEADY_TIME)
     mode = 'lockstep' if lockstep else 'realtime'
     pub_qos, in_qos, latest = publisher_qos(mode), stream_qos(mode), latest_qos(mode)
-    plant = rclpy.create_node('plant')
-    reference = rclpy.create_node('reference')
-    estimator = rclpy.create_node('estimator')
-    controller = rclpy.create_node('controller')
+    nodes = {role: rclpy.create_node(role) for role in roles}
+    plant, reference = nodes.get('plant'), nodes.get('reference')
+    estimator, controller = nodes.get('estimator'), nodes.get('controller')
     state = JointState(name=['joint1'], position=[0.0], velocity=[0.0], effort=[0.0])
     truth = Float64MultiArray(data=[50.0])
     ref = JointTrajectory(joint_names=['joint1'],
@@ -70,12 +73,17 @@ def build_graph(rclpy, *, lockstep: bool, raw: bool, log: dict):
                                                        accelerations=[0.0])])
     khat = Float64MultiArray(data=[0.0])
     effort = Float64MultiArray(data=[0.0])
-    state_pub = plant.create_publisher(JointState, topics.JOINT_STATES, pub_qos)
-    truth_pub = plant.create_publisher(Float64MultiArray, topics.FRICTION_TRUTH, pub_qos)
-    ref_pub = reference.create_publisher(JointTrajectory, topics.REFERENCE, pub_qos)
-    khat_pub = estimator.create_publisher(Float64MultiArray, topics.FRICTION_ESTIMATE, pub_qos)
-    effort_pub = controller.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
-                                             pub_qos)
+    if plant:
+        state_pub = plant.create_publisher(JointState, topics.JOINT_STATES, pub_qos)
+        truth_pub = plant.create_publisher(Float64MultiArray, topics.FRICTION_TRUTH, pub_qos)
+    if reference:
+        ref_pub = reference.create_publisher(JointTrajectory, topics.REFERENCE, pub_qos)
+    if estimator:
+        khat_pub = estimator.create_publisher(Float64MultiArray, topics.FRICTION_ESTIMATE,
+                                              pub_qos)
+    if controller:
+        effort_pub = controller.create_publisher(Float64MultiArray, topics.EFFORT_COMMANDS,
+                                                 pub_qos)
 
     def plant_step() -> None:
         now = time.time_ns()
@@ -111,11 +119,13 @@ def build_graph(rclpy, *, lockstep: bool, raw: bool, log: dict):
         subscriptions.append((reference, JointState, topics.JOINT_STATES, on_state_reference,
                               in_qos))
     for node, cls, topic, callback, qos in subscriptions:
-        node.create_subscription(cls, topic, callback or (lambda _m: None), qos, raw=raw)
-    else:
+        if node is not None:
+            node.create_subscription(cls, topic, callback or (lambda _m: None), qos, raw=raw)
+    if not lockstep and plant:
         plant.create_timer(PERIOD_NS / 1e9, plant_step, clock=steady)
+    if not lockstep and reference:
         reference.create_timer(PERIOD_NS / 1e9, lambda: ref_pub.publish(ref), clock=steady)
-    return [plant, reference, estimator, controller], plant_step
+    return list(nodes.values()), plant_step
 
 
 def spin_for(executor, seconds: float, until=None) -> None:
@@ -131,6 +141,7 @@ def run_graph(*, duration: float, lockstep_steps: int, raw: bool) -> dict:
     """Run the skeleton in realtime for ``duration`` s, then lockstep; return the figures."""
     import rclpy
     from rclpy.experimental import EventsExecutor
+    fine_timer_slack()                              # as the package's processes ask
     out: dict = {}
     for lockstep in (False, True):
         if lockstep and not lockstep_steps:
@@ -170,6 +181,101 @@ def run_graph(*, duration: float, lockstep_steps: int, raw: bool) -> dict:
     return out
 
 
+def run_role(role: str, *, start_ns: int, end_ns: int, raw: bool) -> None:
+    """
+    Run one skeleton node in realtime from ``start_ns`` to ``end_ns`` (wall clock, ns).
+
+    Prints its log as one JSON line (a process of ``--processes``).
+    """
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    fine_timer_slack()
+    rclpy.init()
+    log = {'arrivals': [], 'stamps': [], 'command_times': [], 'command_arrivals': []}
+    nodes, _ = build_graph(rclpy, lockstep=False, raw=raw, log=log, roles=(role,))
+    executor = EventsExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    spin_for(executor, max(0.0, (start_ns - time.time_ns()) / 1e9))
+    for values in log.values():
+        values.clear()
+    cpu0, wall0 = cpu_seconds(), time.monotonic()
+    spin_for(executor, max(0.0, (end_ns - time.time_ns()) / 1e9))
+    cpu, wall = cpu_seconds() - cpu0, time.monotonic() - wall0
+    print(json.dumps({'role': role, 'cpu_cores': cpu / wall, **log}), flush=True)
+    executor.shutdown()
+    rclpy.shutdown()
+
+
+def run_processes(*, duration: float, raw: bool) -> dict:
+    """Run the skeleton's four nodes as four processes for ``duration`` s; the figures."""
+    start_ns = time.time_ns() + 3_000_000_000      # discovery before the measured span
+    end_ns = start_ns + int(duration * 1e9)
+    extra = [] if raw else ['--deserialise']
+    children = [subprocess.Popen([sys.executable, __file__, '--role', role,
+                                  '--start-ns', str(start_ns), '--end-ns', str(end_ns), *extra],
+                                 stdout=subprocess.PIPE, text=True) for role in ROLES]
+    logs = {}
+    try:
+        for child in children:
+            out, _ = child.communicate(timeout=duration + 60.0)
+            line = json.loads(out.strip().splitlines()[-1])
+            logs[line['role']] = line
+    finally:
+        for child in children:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+    plant, controller = logs['plant'], logs['controller']
+    timing = loop_timing(np.array(controller['command_times']), np.array(plant['arrivals']),
+                         np.array(plant['stamps']), nominal_ns=PERIOD_NS)
+    return {'realtime': {**{k: (round(v, 1) if isinstance(v, float) else v)
+                            for k, v in (timing or {}).items()},
+                         'cpu_cores': round(sum(log['cpu_cores'] for log in logs.values()), 3),
+                         'cpu_cores_by_node': {role: round(log['cpu_cores'], 3)
+                                               for role, log in logs.items()}}}
+
+
+def run_bare(duration: float) -> dict:
+    """
+    Time a 1 kHz loop of absolute-deadline sleeps, no ROS: the machine's wake-up floor.
+
+    ``period_jitter_p99_us`` is defined as in metrics.json (|period - nominal|, p99), on
+    the times the loop woke; ``late_p99_us`` is the p99 of how late each wake-up came.
+    """
+    fine_timer_slack()
+    wakes, late = [], []
+    deadline = time.monotonic_ns() + PERIOD_NS
+    end = deadline + int(duration * 1e9)
+    cpu0, wall0 = cpu_seconds(), time.monotonic()
+    while deadline < end:
+        time.sleep(max(0.0, (deadline - time.monotonic_ns()) / 1e9))
+        now = time.monotonic_ns()
+        wakes.append(now)
+        late.append(now - deadline)
+        deadline += PERIOD_NS
+        if now > deadline:                          # a missed period: keep the grid
+            deadline += (now - deadline) // PERIOD_NS * PERIOD_NS + PERIOD_NS
+    cpu, wall = cpu_seconds() - cpu0, time.monotonic() - wall0
+    periods = np.diff(np.array(wakes, dtype=np.int64)).astype(float)
+    return {'bare': {
+        'period_jitter_p99_us': round(float(np.percentile(np.abs(periods - PERIOD_NS),
+                                                          99.0)) / 1e3, 1),
+        'late_p50_us': round(float(np.percentile(late, 50.0)) / 1e3, 1),
+        'late_p99_us': round(float(np.percentile(late, 99.0)) / 1e3, 1),
+        'late_max_us': round(max(late) / 1e3, 1),
+        'timer_slack_ns': _timer_slack_ns(),
+        'cpu_cores': round(cpu / wall, 3)}}
+
+
+def _timer_slack_ns() -> int | None:
+    """Return this thread's timer slack, ns (Linux), else None."""
+    try:
+        return int(Path('/proc/self/timerslack_ns').read_text())
+    except (OSError, ValueError):
+        return None
+
+
 def observe(seconds: float) -> None:
     """Read the five topics raw, polling every 1 ms, for ``seconds`` (the observer process)."""
     import rclpy
@@ -207,11 +313,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--deserialise', action='store_true',
                         help="the nodes' subscriptions deserialise (rclpy's default) instead "
                         'of taking the bytes (raw, as the nodes read)')
-    parser.add_argument('--role', default='graph', choices=('graph', 'observer'),
+    parser.add_argument('--processes', action='store_true',
+                        help='the four nodes in four processes (realtime only), as the '
+                        'default graph runs them')
+    parser.add_argument('--bare', action='store_true',
+                        help='a 1 kHz loop of sleeps, no ROS: the wake-up floor of the machine')
+    parser.add_argument('--role', default='graph', choices=('graph', 'observer', *ROLES),
                         help=argparse.SUPPRESS)
+    parser.add_argument('--start-ns', type=int, default=0, help=argparse.SUPPRESS)
+    parser.add_argument('--end-ns', type=int, default=0, help=argparse.SUPPRESS)
     ns = parser.parse_args(argv)
     if ns.role == 'observer':
         observe(ns.duration)
+        return 0
+    if ns.role in ROLES:
+        run_role(ns.role, start_ns=ns.start_ns, end_ns=ns.end_ns, raw=not ns.deserialise)
+        return 0
+    if ns.bare:
+        print(json.dumps({'bench': 'floor', 'duration_s': ns.duration,
+                          'load_average_1min': os.getloadavg()[0], **run_bare(ns.duration)}))
         return 0
     watcher = None
     if ns.observer:
@@ -219,13 +339,17 @@ def main(argv: list[str] | None = None) -> int:
         watcher = subprocess.Popen([sys.executable, __file__, '--role', 'observer',
                                     '--duration', str(span)], stdout=subprocess.PIPE, text=True)
     try:
-        figures = run_graph(duration=ns.duration, lockstep_steps=ns.lockstep_steps,
-                            raw=not ns.deserialise)
+        if ns.processes:
+            figures = run_processes(duration=ns.duration, raw=not ns.deserialise)
+        else:
+            figures = run_graph(duration=ns.duration, lockstep_steps=ns.lockstep_steps,
+                                raw=not ns.deserialise)
     finally:
         if watcher is not None:
             watcher.kill()
             watcher.wait()
     print(json.dumps({'bench': 'floor', 'observer': ns.observer, 'raw': not ns.deserialise,
+                      'processes': ns.processes,
                       'duration_s': ns.duration,
                       'load_average_1min': os.getloadavg()[0], **figures}))
     return 0

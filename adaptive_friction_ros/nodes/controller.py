@@ -87,7 +87,7 @@ class ControllerNode(LoopNode):
         # realtime acts on the newest input (latest wins, KEEP_LAST 1), lockstep on each
         qos = latest_qos(self.mode)
         self.writer = self.create_array_writer(EFFORT_COMMANDS, publisher_qos(self.mode),
-                                               len(values['joints']))
+                                               len(values['joints']), closes_cycle=True)
         self._zero = [0.0] * len(values['joints'])
         self.create_reader(JointState, JOINT_STATES, self._on_state, qos)
         self.create_reader(JointTrajectory, REFERENCE, self._on_reference, qos)

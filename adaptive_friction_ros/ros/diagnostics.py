@@ -4,7 +4,14 @@
 :class:`LoopDiagnostics` is fed once per cycle (:meth:`~LoopDiagnostics.tick`: one
 monotonic clock read and a windowed-histogram update, :meth:`~LoopDiagnostics.cost`: the
 cycle's compute time) and by event counters; a 1 Hz steady-clock timer publishes one
-diagnostic_msgs/DiagnosticStatus named ``<node>: loop``.  The percentiles come from
+diagnostic_msgs/DiagnosticStatus named ``<node>: loop``.  In a composed container (local
+delivery) a report takes 100-370 us, a third of a 1 kHz period, and a timer fires at any
+phase of the cycle: a report that ran just before a plant cycle delayed the chain by that
+much (composed period jitter p99 279-419 us with reports, 215-326 without, four
+alternated pairs).  So there, while the node cycles, the timer only marks a report due,
+the node's next cycle hands it over at its end, and it runs in the cycle's slack, after
+the command (:meth:`.LocalDelivery.defer`); a report that waited a whole second (no
+cycle closed) is published by the next firing.  The percentiles come from
 histograms kept incrementally (:mod:`.histogram`), so a report never stalls the loop.
 Nothing is logged per cycle and every value published is a finite number or a word: a
 figure that is not defined yet (the jitter before two cycles, or in lockstep, where the
@@ -47,7 +54,8 @@ class LoopDiagnostics:
     """
 
     def __init__(self, node: Node, *, nominal_rate_hz: float | None, status: Status,
-                 window: int = 4096, hardware_id: str = 'adaptive_friction_ros') -> None:
+                 window: int = 4096, hardware_id: str = 'adaptive_friction_ros',
+                 local: Any = None) -> None:
         self.node = node
         self.nominal_ns = (NS_PER_S / nominal_rate_hz) if nominal_rate_hz else None
         self._jitter = WindowedHistogram(window=window, bin_width=1.0, limit=20000.0)
@@ -64,7 +72,12 @@ class LoopDiagnostics:
         self.hardware_id = hardware_id
         self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._name = f'{node.get_fully_qualified_name()}: loop'
-        self._timer = node.create_timer(1.0, self.publish,
+        #: the process's LocalDelivery (a composed realtime node), else None
+        self.local = local
+        self._last_cost_ns: int | None = None      # the end of the last cycle, perf counter
+        self._due = False       # the timer asked for a report; the next cycle's end defers it
+        self._queued = False    # deferred to the cycle's slack, not run yet
+        self._timer = node.create_timer(1.0, self._on_timer,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def tick(self) -> None:
@@ -79,8 +92,36 @@ class LoopDiagnostics:
         self.cycles += 1
 
     def cost(self, start_ns: int) -> None:
-        """Record one cycle's compute time, from ``start_ns`` (``time.perf_counter_ns``)."""
-        self._cost.add((time.perf_counter_ns() - start_ns) / 1e3)
+        """
+        Record one cycle's compute time, from ``start_ns`` (``time.perf_counter_ns``).
+
+        A report that is due is handed to the cycle's slack here.
+        """
+        end = time.perf_counter_ns()
+        self._cost.add((end - start_ns) / 1e3)
+        self._last_cost_ns = end
+        if self._due:
+            self._due, self._queued = False, True
+            self.local.defer(self._report_in_slack)
+
+    def _on_timer(self) -> None:
+        """Report now, or, while a composed node cycles, mark the report due."""
+        cycling = (self._last_cost_ns is not None
+                   and time.perf_counter_ns() - self._last_cost_ns < _CYCLING_NS)
+        if self.local is None or not cycling or self._due or self._queued:
+            self._due = self._queued = False       # a deferred one still queued: a no-op
+            self.publish()
+        else:
+            self._due = True
+
+    def _report_in_slack(self) -> None:
+        if self._queued:
+            self._queued = False
+            self.publish()
+
+    def close(self) -> None:
+        """Drop a report waiting for the slack (the node is being destroyed)."""
+        self._due = self._queued = False
 
     def count_rejected(self, topic: str, reason: str) -> int:
         """Count one rejected message; return the count of that (topic, reason)."""
@@ -112,7 +153,7 @@ class LoopDiagnostics:
 
     def publish(self) -> None:
         """
-        Publish one DiagnosticArray (called by the 1 Hz timer).
+        Publish one DiagnosticArray (the 1 Hz report; see the module docstring for when).
 
         Serialized here (:func:`~adaptive_friction_ros.core.cdr_writer.diagnostic_array`),
         not built as rclpy message objects: the report runs inside the node's cycle thread
@@ -128,6 +169,10 @@ class LoopDiagnostics:
         self._pub.publish(diagnostic_array(self.node.get_clock().now().nanoseconds,
                                            [(level, self._name, message, self.hardware_id,
                                              pairs)]))
+
+
+#: a node whose last cycle ended this recently is cycling: its report waits for the next
+_CYCLING_NS = 20_000_000
 
 
 def _text(value: Any) -> str:

@@ -21,6 +21,11 @@ drops an arrival equal to one of them, with the older ones (a latest-wins reader
 dropped those).  An outside message with exactly the bytes of a local one still pending
 is dropped too: it says what the node already took.
 
+Work that must not delay a cycle (a node's /diagnostics report: 100-370 us, a third of a
+1 kHz period) waits for the cycle's slack (:meth:`LocalDelivery.defer`): it runs after
+the drain of the next event that closed a cycle (a writer made with ``closes_cycle``, the
+controller's command: the last message of the chain), one item per such event.
+
 Only realtime nodes take part (:meth:`LoopNode.create_writer
 <adaptive_friction_ros.ros.loop_node.LoopNode.create_writer>`): a lockstep chain never
 ends (each command makes the next state), so one executor event would run the whole run.
@@ -75,9 +80,13 @@ class LocalDelivery:
     def __init__(self) -> None:
         self._readers: dict[str, list[LocalReader]] = {}
         self._queue: deque[tuple[LocalReader, bytes]] = deque()
+        self._deferred: deque[Callable[[], None]] = deque()
         self._running = False
+        self._closed = False        # the running event published a cycle's last message
         #: messages handed to local readers
         self.delivered = 0
+        #: writers of this process whose message closes a cycle (the controller's command)
+        self.closers = 0
 
     @classmethod
     def enable(cls, context) -> 'LocalDelivery':
@@ -112,8 +121,15 @@ class LocalDelivery:
         self._queue.clear()     # in place: a running delivery loop holds this deque
         self._queue.extend(kept)
 
-    def publish(self, topic: str, msg_type: type, data: bytes) -> None:
-        """Hand ``data`` (serialized, already published) to ``topic``'s local readers."""
+    def publish(self, topic: str, msg_type: type, data: bytes, *,
+                closes_cycle: bool = False) -> None:
+        """
+        Hand ``data`` (serialized, already published) to ``topic``'s local readers.
+
+        ``closes_cycle``: it is the cycle's last message (its slack begins).
+        """
+        if closes_cycle:
+            self._closed = True
         readers = self._readers.get(topic)
         if not readers:
             return
@@ -124,20 +140,46 @@ class LocalDelivery:
         if not self._running:           # published outside a callback: deliver now
             self.run(None)
 
+    def defer(self, work: Callable[[], None]) -> None:
+        """
+        Run ``work`` in the slack of the process's cycle.
+
+        That is after the local deliveries of the next executor event that closes a cycle
+        (one deferred item per such event, in order), or of the next event at all when no
+        writer of the process closes cycles; called outside an event, ``work`` runs now.
+        Work that waits for a cycle that never comes stays queued: its owner, which knows
+        how long it may wait, does it itself and makes the queued call a no-op.
+        """
+        if not self._running:
+            work()
+            return
+        self._deferred.append(work)
+
     def run(self, callback: Callable[..., None] | None, *args) -> None:
-        """Run an executor callback, then the local deliveries it (and they) queued."""
+        """
+        Run an executor callback, then the local deliveries it (and they) queued.
+
+        Then one deferred item, if the event closed a cycle (:meth:`defer`).
+        """
         if self._running:
             if callback is not None:
                 callback(*args)
             return
         self._running = True
+        self._closed = False
         try:
             if callback is not None:
                 callback(*args)
-            queue = self._queue
-            while queue:
-                entry, data = queue.popleft()
-                self.delivered += 1
-                entry.on_bytes(data)
+            self._drain()
+            if self._deferred and (self._closed or not self.closers):
+                self._deferred.popleft()()
+                self._drain()
         finally:
             self._running = False
+
+    def _drain(self) -> None:
+        queue = self._queue
+        while queue:
+            entry, data = queue.popleft()
+            self.delivered += 1
+            entry.on_bytes(data)

@@ -73,7 +73,8 @@ class LoopNode(Node):
         self.local = LocalDelivery.of(self.context) if self.mode == 'realtime' else None
         realtime = self.mode == 'realtime' and 'rate_hz' in values
         self.diagnostics = LoopDiagnostics(
-            self, nominal_rate_hz=values['rate_hz'] if realtime else None, status=self.status)
+            self, nominal_rate_hz=values['rate_hz'] if realtime else None, status=self.status,
+            local=self.local)
         self.configure(values)
 
     # -- what a node implements ----------------------------------------------------------
@@ -140,10 +141,19 @@ class LoopNode(Node):
         self.writers.append(writer)
         return writer
 
-    def create_array_writer(self, topic: str, qos: Any, n: int) -> ArrayWriter:
-        """Return a counted per-joint Float64MultiArray publisher that refuses non-finite."""
+    def create_array_writer(self, topic: str, qos: Any, n: int, *,
+                            closes_cycle: bool = False) -> ArrayWriter:
+        """
+        Return a counted per-joint Float64MultiArray publisher that refuses non-finite.
+
+        ``closes_cycle``: its message is the last of the loop's cycle (the command), so
+        work deferred to the cycle's slack runs after it (:meth:`.LocalDelivery.defer`).
+        """
+        closes_cycle = closes_cycle and self.local is not None
         writer = ArrayWriter(self.create_publisher(Float64MultiArray, topic, qos), n,
-                             local=self.local)
+                             local=self.local, closes_cycle=closes_cycle)
+        if closes_cycle:
+            self.local.closers += 1
         self.writers.append(writer)
         return writer
 
@@ -282,4 +292,9 @@ class LoopNode(Node):
         for entry in self._local_readers.values():
             self.local.remove(entry)
         self._local_readers.clear()
+        self.diagnostics.close()
+        for writer in self.writers:
+            if writer.closes_cycle:
+                writer.closes_cycle = False
+                self.local.closers -= 1
         super().destroy_node()

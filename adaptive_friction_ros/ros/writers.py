@@ -22,11 +22,13 @@ __all__ = ['Writer', 'ArrayWriter']
 class Writer:
     """A publisher and the number of messages sent through it."""
 
-    def __init__(self, publisher: Any, *, local: Any = None) -> None:
+    def __init__(self, publisher: Any, *, local: Any = None, closes_cycle: bool = False) -> None:
         self.publisher = publisher
         self.sent = 0
         #: the process's LocalDelivery when this realtime writer's readers may be local
         self.local = local
+        #: its message is the last of a cycle (local delivery: the cycle's slack follows)
+        self.closes_cycle = closes_cycle
         self._topic = publisher.topic_name
         self._msg_type = publisher.msg_type
 
@@ -46,7 +48,7 @@ class Writer:
         self.publisher.publish(msg)
         self.sent += 1
         if self.local is not None and isinstance(msg, bytes):
-            self.local.publish(self._topic, self._msg_type, msg)
+            self.local.publish(self._topic, self._msg_type, msg, closes_cycle=self.closes_cycle)
 
     def subscription_count(self) -> int:
         """Return the number of matched subscriptions."""
@@ -56,8 +58,9 @@ class Writer:
 class ArrayWriter(Writer):
     """Per-joint values as std_msgs/Float64MultiArray with ``layout.dim[0].label = 'joints'``."""
 
-    def __init__(self, publisher: Any, n: int, *, local: Any = None) -> None:
-        super().__init__(publisher, local=local)
+    def __init__(self, publisher: Any, n: int, *, local: Any = None,
+                 closes_cycle: bool = False) -> None:
+        super().__init__(publisher, local=local, closes_cycle=closes_cycle)
         self._cdr = Float64MultiArrayWriter(n, 'joints')
         self.n = n
         self.refused = 0

@@ -122,6 +122,41 @@ def test_a_failing_callback_leaves_the_delivery_usable():
     assert log.calls == [('b', b'y')]
 
 
+def test_deferred_work_runs_after_the_drain_of_an_event_that_closes_a_cycle():
+    bus, log = LocalDelivery(), Log()
+    bus.closers = 1
+    bus.reader('/effort_commands', bytes, log.reader('plant'))
+
+    def other_event() -> None:
+        bus.defer(lambda: log.calls.append(('slack', b'')))
+        log.calls.append(('reference', b''))
+    bus.run(other_event)
+    assert log.calls == [('reference', b'')]   # no command in it: the work waits
+
+    def closing_event() -> None:
+        bus.publish('/effort_commands', bytes, b'u', closes_cycle=True)
+        bus.defer(lambda: bus.publish('/effort_commands', bytes, b'late'))
+    bus.run(closing_event)
+    # one item per closed cycle, after the command's delivery; the second waits
+    assert log.calls[1:] == [('plant', b'u'), ('slack', b'')]
+    bus.run(lambda: bus.publish('/effort_commands', bytes, b'v', closes_cycle=True))
+    # what deferred work publishes is delivered in the same event
+    assert log.calls[3:] == [('plant', b'v'), ('plant', b'late')]
+
+
+def test_deferred_work_without_a_closing_writer_runs_after_the_next_drain():
+    bus, log = LocalDelivery(), Log()
+    bus.reader(TOPIC, bytes, log.reader('estimator'))
+
+    def cycle() -> None:
+        bus.publish(TOPIC, bytes, b's')
+        bus.defer(lambda: log.calls.append(('slack', b'')))
+    bus.run(cycle)
+    assert log.calls == [('estimator', b's'), ('slack', b'')]
+    bus.defer(lambda: log.calls.append(('now', b'')))   # outside an event: at once
+    assert log.calls[-1] == ('now', b'')
+
+
 def test_enable_is_per_context():
     a, b = object(), object()
     try:
@@ -235,3 +270,81 @@ def test_each_estimate_is_taken_once_and_outside_ones_still_arrive(composed):
     _spin_until(executor, lambda: controller.diagnostics.rejected_messages == 1,
                 'the outside NaN estimate was not rejected')
     assert controller._n_estimates == n + 1 and entry.echoes == echoes
+
+
+def _subscriptions(*nodes):
+    """Return {(node name, topic): subscription} of the nodes' local readers."""
+    return {(node.get_name(), sub.topic_name): sub
+            for node in nodes for sub in node._local_readers}
+
+
+@pytest.mark.ros
+@pytest.mark.xfail(strict=True, reason='known limitation: an outside state taken by the '
+                   "estimator's event first reaches the controller after its estimate")
+def test_a_state_from_another_process_is_commanded_in_the_estimators_event(composed):
+    # A plant in another process: each of the two nodes' subscriptions takes its state in
+    # its own event, in the middleware's order (on the SingleThreadedExecutor the
+    # estimator's came first in 3 of 6 runs).  Then the estimate, handed over at once,
+    # reaches the controller before its state, and the command waits for the next
+    # estimate: a period late.  Handing an outside message to the topic's other local
+    # readers first fixes the order, but the echo rule (equal bytes) then miscounts
+    # repeated identical outside messages (test_faults' composed case); see the note of
+    # bench/README.md, session 15.
+    from rclpy.serialization import serialize_message
+    estimator, controller, helper, executor = composed
+    subscriptions = _subscriptions(estimator, controller)
+    start = time.time_ns()
+    subscriptions['controller', '/reference'].callback(serialize_message(_sample(start)))
+    sent = []
+    publish = controller.writer.publisher.publish
+    controller.writer.publisher.publish = lambda data: (sent.append(data), publish(data))
+    state = serialize_message(_state(start))
+    subscriptions['estimator', '/joint_states'].callback(state)
+    assert estimator.writer.sent == 1
+    assert len(sent) == 1, 'the estimate came before its state: no command in its event'
+
+
+def _sample(stamp_ns: int):
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    msg = JointTrajectory(joint_names=['joint1'], points=[JointTrajectoryPoint(
+        positions=[0.0], velocities=[0.0], accelerations=[0.0])])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    return msg
+
+
+@pytest.mark.ros
+def test_a_due_report_waits_for_the_slack_after_the_command(composed):
+    # the middleware's events played by hand (the state to the controller, then to the
+    # estimator, whose estimate is handed over in its event), so the order is fixed
+    from rclpy.serialization import serialize_message
+    estimator, controller, helper, executor = composed
+    for node in (estimator, controller):
+        node.diagnostics._timer.cancel()       # the test plays the 1 Hz timers itself
+    subscriptions = _subscriptions(estimator, controller)
+    order: list[str] = []
+
+    def spy(publisher, name: str) -> None:
+        publish = publisher.publish
+        publisher.publish = lambda data: (order.append(name), publish(data))
+    spy(estimator.diagnostics._pub, 'estimator report')
+    spy(controller.diagnostics._pub, 'controller report')
+    spy(controller.writer.publisher, 'command')
+
+    def cycle(stamp_ns: int) -> None:
+        sample = serialize_message(_sample(stamp_ns))
+        state = serialize_message(_state(stamp_ns))
+        subscriptions['controller', '/reference'].callback(sample)
+        subscriptions['controller', '/joint_states'].callback(state)
+        subscriptions['estimator', '/joint_states'].callback(state)   # its event: the command
+    start = time.time_ns()
+    cycle(start)
+    assert order == ['command']
+    # both 1 Hz timers fire between two cycles: the reports wait
+    estimator.diagnostics._on_timer()
+    controller.diagnostics._on_timer()
+    assert order == ['command']
+    for i in (1, 2):
+        order.clear()
+        cycle(start + i * 1_000_000)
+        # in the estimator's event: the command, then one report (one per closed cycle)
+        assert order == ['command', ('estimator report', 'controller report')[i - 1]]
