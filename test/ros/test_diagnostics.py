@@ -49,14 +49,19 @@ class StandInNode:
         return Clock()
 
 
-def composed(closers: int = 1):
+def reporting_node(log: list[str], local: LocalDelivery | None):
+    """Return (diagnostics, node) of a 1 kHz stand-in node publishing into ``log``."""
+    node = StandInNode(log)
+    return LoopDiagnostics(node, nominal_rate_hz=1000.0, status=lambda: (OK, 'ok', {}),
+                           local=local), node
+
+
+def composed():
     """Return (bus, diagnostics, node, log): one node of a composed container."""
     log: list[str] = []
     bus = LocalDelivery()
-    bus.closers = closers
-    node = StandInNode(log)
-    diagnostics = LoopDiagnostics(node, nominal_rate_hz=1000.0,
-                                  status=lambda: (OK, 'ok', {}), local=bus)
+    bus.closers = 1                            # the container's controller
+    diagnostics, node = reporting_node(log, bus)
     return bus, diagnostics, node, log
 
 
@@ -101,16 +106,14 @@ def test_a_cycle_that_does_not_close_keeps_the_report_waiting():
 
 def test_one_deferred_report_per_closed_cycle():
     bus, first, first_node, log = composed()
-    second = LoopDiagnostics(StandInNode(log), nominal_rate_hz=1000.0,
-                             status=lambda: (OK, 'ok', {}), local=bus)
-    second_timer = second.node.timer
+    second, second_node = reporting_node(log, bus)
 
     def both() -> None:
         cycle(first, log)
         cycle(second, log)
     bus.run(both)
     first_node.timer()
-    second_timer()
+    second_node.timer()
     bus.run(both)                              # both hand their report over
     bus.run(lambda: command(bus, log))
     assert log.count('report') == 1            # two reports would overrun the slack
@@ -138,8 +141,7 @@ def test_an_idle_node_or_one_without_local_delivery_reports_at_the_timer():
     node.timer()
     assert log == ['report', 'state', 'report']
     alone: list[str] = []
-    separate = StandInNode(alone)
-    lone = LoopDiagnostics(separate, nominal_rate_hz=1000.0, status=lambda: (OK, 'ok', {}))
+    lone, separate = reporting_node(alone, None)
     cycle(lone, alone)
     separate.timer()
     assert alone == ['state', 'report']
