@@ -5,7 +5,7 @@
 monotonic clock read and a windowed-histogram update, :meth:`~LoopDiagnostics.cost`: the
 cycle's compute time) and by event counters; a 1 Hz steady-clock timer publishes one
 diagnostic_msgs/DiagnosticStatus named ``<node>: loop``.  In a composed container (local
-delivery) a report takes 100-370 us, a third of a 1 kHz period, and a timer fires at any
+delivery) a report takes 130-530 us, up to half a 1 kHz period, and a timer fires at any
 phase of the cycle: a report that ran just before a plant cycle delayed the chain by that
 much (composed period jitter p99 279-419 us with reports, 215-326 without, four
 alternated pairs).  So there, while the node cycles, the timer only marks a report due,

@@ -21,7 +21,7 @@ drops an arrival equal to one of them, with the older ones (a latest-wins reader
 dropped those).  An outside message with exactly the bytes of a local one still pending
 is dropped too: it says what the node already took.
 
-Work that must not delay a cycle (a node's /diagnostics report: 100-370 us, a third of a
+Work that must not delay a cycle (a node's /diagnostics report: 130-530 us, up to half a
 1 kHz period) waits for the cycle's slack (:meth:`LocalDelivery.defer`): it runs after
 the drain of the next event that closed a cycle (a writer made with ``closes_cycle``, the
 controller's command: the last message of the chain), one item per such event.
